@@ -1,0 +1,30 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = 'raps_plant'
+
+setup(
+    name=package_name,
+    version='0.1.0',
+    packages=find_packages(exclude=['test']),
+    data_files=[
+        ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
+        ('share/' + package_name, ['package.xml']),
+        ('share/' + package_name + '/config', glob('config/*.yaml')),
+
+    ],
+    install_requires=['setuptools'],
+    zip_safe=True,
+    maintainer='RAPS developers',
+    maintainer_email='raps@example.com',
+    description='RAPS plant models and nodes: vehicle longitudinal dynamics, traction drive, braking chopper, diesel generator.',
+    license='Apache-2.0',
+    entry_points={
+        'console_scripts': [
+            'vehicle_dynamics_node = raps_plant.vehicle_dynamics_node:main',
+            'traction_drive_node = raps_plant.traction_drive_node:main',
+            'braking_chopper_node = raps_plant.braking_chopper_node:main',
+        ],
+    },
+)
