@@ -1,0 +1,298 @@
+"""BagWriter writes what rosbag2 Jazzy writes: checked with rosbags, mcap-ros2 and raw records."""
+from __future__ import annotations
+
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import serialize_message
+
+from raps_tools import bag_reader, msg_definitions
+from raps_tools.bag_writer import BagWriter, OfferedQos, dump_yaml
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from nav_msgs.msg import Odometry
+from raps_msgs.msg import (ChopperState, DriveCommand, DriveState, MissionPhase, PackState,
+                           PowerFlow)
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import BatteryState
+
+DT_NS = 100_000_000
+QOS = OfferedQos(depth=100)
+EXTRA_TOPICS = {
+    "battery/state": "sensor_msgs/msg/BatteryState",
+    "diagnostics": "diagnostic_msgs/msg/DiagnosticArray",
+}
+SIGNAL_TYPES = {
+    "drive/command": "raps_msgs/msg/DriveCommand",
+    "drive/state": "raps_msgs/msg/DriveState",
+    "odom": "nav_msgs/msg/Odometry",
+    "battery/pack": "raps_msgs/msg/PackState",
+    "chopper/state": "raps_msgs/msg/ChopperState",
+    "power_flow": "raps_msgs/msg/PowerFlow",
+    "mission/phase": "raps_msgs/msg/MissionPhase",
+}
+
+
+def _stamp(msg, t_ns: int):
+    msg.header.stamp.sec, msg.header.stamp.nanosec = divmod(t_ns, 1_000_000_000)
+    return msg
+
+
+def _step_messages(k: int, rng: np.random.Generator) -> tuple[dict, int, float]:
+    """One step of every RAPS topic, with values that vary (strings of varying length too)."""
+    t_ns = k * DT_NS
+    v = rng.normal(size=20)
+    gradient = 12.5 * math.sin(0.3 * k)
+    odom = Odometry(child_frame_id="base_link")
+    odom.header.frame_id = "odom"
+    odom.pose.pose.position.x = 3.0 * k + v[0]
+    odom.twist.twist.linear.x = 10.0 + v[1]
+    pitch = -math.atan(gradient / 1000.0)
+    odom.pose.pose.orientation.y = math.sin(pitch / 2.0)
+    odom.pose.pose.orientation.w = math.cos(pitch / 2.0)
+    status = DiagnosticStatus(level=DiagnosticStatus.OK, name="battery", message="ok",
+                              values=[KeyValue(key="soc", value=f"{0.5 + 0.01 * k:.2f}")])
+    return {
+        "drive/command": DriveCommand(torque_request_nm=v[2], regen_power_limit_w=abs(v[3])),
+        "drive/state": DriveState(mode=k % 3, torque_nm=v[4], dc_power_w=1e5 * v[5],
+                                  efficiency=math.nan if k % 3 == 0 else 0.9),
+        "odom": odom,
+        "battery/pack": PackState(voltage_v=600.0 + v[6], soc=0.8 - 0.001 * k,
+                                  energy_out_j=1e6 * k),
+        "chopper/state": ChopperState(enabled=True, active=bool(k % 2), power_w=abs(v[7]),
+                                      resistor_temperature_k=300.0 + k),
+        "power_flow": PowerFlow(aux_power_w=5000.0, genset_on=k > 5, soc_used=0.5,
+                                genset_efficiency=math.nan),
+        "mission/phase": MissionPhase(mission="Table 2", index=k // 4, count=3, kind=1 + k // 4,
+                                      name=["start", "run to site", "crane"][min(k // 4, 2)],
+                                      elapsed_s=0.1 * (k % 4), duration_s=math.nan,
+                                      gradient_permille=gradient, finished=k == 11),
+        "battery/state": BatteryState(voltage=600.0, current=-10.0 * k,
+                                      cell_voltage=[3.6 + 0.01 * i for i in range(k % 4)]),
+        "diagnostics": DiagnosticArray(status=[status] * (k % 3)),
+    }, t_ns, gradient
+
+
+def write_raps_bag(bag_dir: Path, n_steps: int = 12, namespaces=("",), seed: int = 7,
+                   chunk_size_bytes: int = 2048, close: bool = True):
+    """A RAPS-like bag; returns (writer, {topic: [(t_ns, msg)]}, {namespace: [gradient]})."""
+    rng = np.random.default_rng(seed)
+    writer = BagWriter(bag_dir, chunk_size_bytes=chunk_size_bytes)
+    writer.add_topic("/clock", "rosgraph_msgs/msg/Clock", [OfferedQos(depth=10)])
+    for ns in namespaces:
+        for relative, type_name in {**SIGNAL_TYPES, **EXTRA_TOPICS}.items():
+            writer.add_topic(f"{ns}/{relative}", type_name, [QOS])
+    written: dict[str, list] = {}
+    gradients: dict[str, list] = {ns: [] for ns in namespaces}
+    for k in range(n_steps):
+        clock = Clock()
+        clock.clock.sec, clock.clock.nanosec = divmod(k * DT_NS, 1_000_000_000)
+        writer.write("/clock", serialize_message(clock), k * DT_NS)
+        written.setdefault("/clock", []).append((k * DT_NS, clock))
+        for ns in namespaces:
+            messages, t_ns, gradient = _step_messages(k, rng)
+            gradients[ns].append(gradient)
+            for relative, msg in messages.items():
+                topic = f"{ns}/{relative}"
+                if hasattr(msg, "header"):
+                    _stamp(msg, t_ns)
+                writer.write(topic, serialize_message(msg), t_ns)
+                written.setdefault(topic, []).append((t_ns, msg))
+    if close:
+        writer.close()
+    return writer, written, gradients
+
+
+@pytest.fixture(scope="module")
+def bag(tmp_path_factory):
+    bag_dir = tmp_path_factory.mktemp("bags") / "demo"
+    writer, written, _ = write_raps_bag(bag_dir)
+    return bag_dir, writer, written
+
+
+def _metadata(bag_dir: Path) -> dict:
+    return yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+
+
+def test_layout_and_metadata_yaml(bag):
+    bag_dir, _, written = bag
+    assert sorted(p.name for p in bag_dir.iterdir()) == ["demo_0.mcap", "metadata.yaml"]
+    info = _metadata(bag_dir)
+    assert list(info) == ["version", "storage_identifier", "duration", "starting_time",
+                          "message_count", "topics_with_message_count", "compression_format",
+                          "compression_mode", "relative_file_paths", "files", "custom_data",
+                          "ros_distro"]
+    assert info["version"] == 9 and info["storage_identifier"] == "mcap"
+    assert info["ros_distro"] == "jazzy" and info["custom_data"] is None
+    assert info["compression_format"] == "" and info["compression_mode"] == ""
+    assert info["relative_file_paths"] == ["demo_0.mcap"]
+    n_total = sum(len(v) for v in written.values())
+    assert info["message_count"] == n_total
+    assert info["starting_time"] == {"nanoseconds_since_epoch": 0}
+    assert info["duration"] == {"nanoseconds": 11 * DT_NS}
+    assert info["files"] == [{"path": "demo_0.mcap",
+                              "starting_time": {"nanoseconds_since_epoch": 0},
+                              "duration": {"nanoseconds": 11 * DT_NS}, "message_count": n_total}]
+    for entry in info["topics_with_message_count"]:
+        topic = entry["topic_metadata"]
+        assert list(topic) == ["name", "type", "serialization_format", "offered_qos_profiles",
+                               "type_description_hash"]
+        assert entry["message_count"] == len(written[topic["name"]])
+        assert topic["serialization_format"] == "cdr"
+        assert topic["type_description_hash"] == msg_definitions.type_hash(topic["type"])
+        assert topic["type_description_hash"].startswith("RIHS01_")
+        (qos,) = topic["offered_qos_profiles"]
+        assert qos["history"] == "keep_last" and qos["reliability"] == "reliable"
+        assert qos["durability"] == "volatile" and qos["liveliness"] == "automatic"
+        assert qos["deadline"] == {"sec": 0, "nsec": 0}
+        assert qos["depth"] == (10 if topic["name"] == "/clock" else 100)
+
+
+def test_mcap_records(bag):
+    bag_dir, _, written = bag
+    with open(bag_dir / "demo_0.mcap", "rb") as f:
+        reader = make_reader(f)
+        assert reader.get_header().profile == "ros2"
+        summary = reader.get_summary()
+        metadata = {m.name: m.metadata for m in reader.iter_metadata()}
+    assert summary.statistics.message_count == sum(len(v) for v in written.values())
+    assert summary.chunk_indexes and summary.statistics.chunk_count > 1
+    schemas = {s.name: s for s in summary.schemas.values()}
+    assert len(schemas) == len(summary.schemas)  # one schema per type
+    for channel in summary.channels.values():
+        schema = summary.schemas[channel.schema_id]
+        assert channel.message_encoding == "cdr" and schema.encoding == "ros2msg"
+        assert set(channel.metadata) == {"offered_qos_profiles", "topic_type_hash"}
+        assert channel.metadata["topic_type_hash"] == msg_definitions.type_hash(schema.name)
+        (qos,) = yaml.safe_load(channel.metadata["offered_qos_profiles"])
+        assert qos["reliability"] == "reliable" and qos["history"] == "keep_last"
+        assert summary.statistics.channel_message_counts[channel.id] == len(
+            written[channel.topic])
+    serialized = yaml.safe_load(metadata["rosbag2"]["serialized_metadata"])
+    assert serialized == _metadata(bag_dir)
+
+
+def test_schema_text_layout():
+    text = msg_definitions.definition_text("nav_msgs/msg/Odometry")
+    parts = text.split("\n" + "=" * 80 + "\n")
+    assert parts[0] == msg_definitions.msg_text("nav_msgs/msg/Odometry")
+    names = [p.split("\n", 1)[0] for p in parts[1:]]
+    # rosbag2 walks dependencies depth first, each definition's dependencies sorted.
+    assert names == ["MSG: geometry_msgs/PoseWithCovariance", "MSG: geometry_msgs/Pose",
+                     "MSG: geometry_msgs/Point", "MSG: geometry_msgs/Quaternion",
+                     "MSG: geometry_msgs/TwistWithCovariance", "MSG: geometry_msgs/Twist",
+                     "MSG: geometry_msgs/Vector3", "MSG: std_msgs/Header",
+                     "MSG: builtin_interfaces/Time"]
+    for part in parts[1:]:
+        header, body = part.split("\n", 1)
+        assert body == msg_definitions.msg_text(header[len("MSG: "):])
+    custom = msg_definitions.definition_text("raps_msgs/msg/PackState").split(
+        "\n" + "=" * 80 + "\n")
+    assert [p.split("\n", 1)[0] for p in custom[1:]] == ["MSG: std_msgs/Header",
+                                                         "MSG: builtin_interfaces/Time"]
+
+
+def test_rosbags_reads_every_message(bag):
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    bag_dir, _, written = bag
+    store = get_typestore(Stores.ROS2_JAZZY)
+    counts: dict[str, int] = {}
+    with Reader(bag_dir) as reader:
+        assert reader.message_count == sum(len(v) for v in written.values())
+        for connection in reader.connections:
+            if connection.msgtype.startswith("raps_msgs/"):
+                store.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        for connection, timestamp, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, connection.msgtype)
+            t_ns, original = written[connection.topic][counts.get(connection.topic, 0)]
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+            assert timestamp == t_ns
+            if hasattr(original, "header"):
+                assert msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec == t_ns
+    assert counts == {topic: len(v) for topic, v in written.items()}
+    mission = store.deserialize_cdr(
+        serialize_message(written["/mission/phase"][5][1]), "raps_msgs/msg/MissionPhase")
+    assert mission.name == "run to site" and mission.mission == "Table 2"
+
+
+def test_mcap_ros2_decoder_reads_every_message(bag):
+    bag_dir, _, written = bag
+    counts: dict[str, int] = {}
+    with open(bag_dir / "demo_0.mcap", "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+            assert message.log_time == message.publish_time
+            if channel.topic == "/drive/state":
+                original = written["/drive/state"][counts["/drive/state"] - 1][1]
+                assert decoded.torque_nm == original.torque_nm
+    assert counts == {topic: len(v) for topic, v in written.items()}
+
+
+def test_refuses_non_empty_bag_dir(bag):
+    bag_dir, _, _ = bag
+    with pytest.raises(FileExistsError, match="not empty"):
+        BagWriter(bag_dir)
+
+
+def test_empty_dir_is_accepted_and_metadata_written_at_open(tmp_path):
+    bag_dir = tmp_path / "fresh"
+    bag_dir.mkdir()
+    writer = BagWriter(bag_dir)
+    writer.add_topic("/odom", "nav_msgs/Odometry", [QOS])
+    info = _metadata(bag_dir)
+    assert info["message_count"] == 0
+    assert info["topics_with_message_count"][0]["topic_metadata"]["type"] == (
+        "nav_msgs/msg/Odometry")
+    writer.close()
+    with pytest.raises(RuntimeError, match="closed"):
+        writer.write("/odom", b"", 0)
+
+
+def test_unknown_topic_and_bad_names(tmp_path):
+    with BagWriter(tmp_path / "b") as writer:
+        with pytest.raises(KeyError, match="/nope"):
+            writer.write("/nope", b"\x00\x01\x00\x00", 0)
+        with pytest.raises(ValueError, match="absolute"):
+            writer.add_topic("odom", "nav_msgs/msg/Odometry", [QOS])
+        with pytest.raises(msg_definitions.DefinitionNotFoundError, match="no_such_pkg"):
+            writer.add_topic("/x", "no_such_pkg/msg/Thing", [QOS])
+
+
+def test_truncated_mcap_gives_error_naming_file_and_partial(bag, tmp_path):
+    bag_dir, _, written = bag
+    cut = tmp_path / "cut"
+    shutil.copytree(bag_dir, cut)
+    mcap_path = cut / "demo_0.mcap"
+    data = mcap_path.read_bytes()
+    mcap_path.write_bytes(data[: len(data) * 6 // 10])
+    with pytest.raises(bag_reader.BagReadError, match=r"demo_0\.mcap.*truncated") as info:
+        bag_reader.read_series(cut)
+    partial = info.value.partial
+    assert 0 < len(partial["time_s"]) < len(written["/drive/state"])
+    np.testing.assert_allclose(partial["time_s"], np.arange(len(partial["time_s"])) * 0.1)
+
+
+def test_killed_writer_leaves_readable_prefix(tmp_path):
+    # No close(): as after SIGKILL, only flushed chunks are on disk, and no summary.
+    writer, written, _ = write_raps_bag(tmp_path / "killed", n_steps=40, close=False)
+    with pytest.raises(bag_reader.BagReadError, match="killed_0.mcap") as info:
+        bag_reader.read_series(tmp_path / "killed")
+    assert 0 < len(info.value.partial["time_s"]) <= 40
+    writer.close()
+    series, meta = bag_reader.read_series(tmp_path / "killed")
+    assert len(series["time_s"]) == 40
+
+
+def test_dump_yaml_matches_yaml_cpp_block_style():
+    text = dump_yaml({"a": {"b": [{"c": 1, "d": ""}], "e": {}}, "f": ["x"], "g": True})
+    assert text == 'a:\n  b:\n    - c: 1\n      d: ""\n  e: ~\nf:\n  - x\ng: true\n'
+    assert yaml.safe_load(text) == {"a": {"b": [{"c": 1, "d": ""}], "e": None}, "f": ["x"],
+                                    "g": True}
