@@ -1,0 +1,233 @@
+"""Longitudinal vehicle dynamics of the APLA100-E: one degree of freedom (seed 002 eq. 1-3).
+
+    M_eq · dv/dt = F - (R_r + R_a + R_g)                                    (eq. 1, 2)
+
+with the tractive effort F capped by adhesion, R_r = C_rr·M·g·cos θ, R_a = ½·ρ·C_d·A·v|v|,
+R_g = M·g·sin θ and θ = atan(gradient / 1000). Seed 002 writes its gradients as "%", but only per
+mille reproduces its 8 197 N resistance at the maximum gradient and 9 km/h (35 % would give ~72 kN),
+so gradients are per mille here.
+
+Sign conventions: position and speed positive forward; a positive gradient is uphill forward.
+Forces are split in two kinds:
+  * active forces (motoring tractive effort, gravity) can start the vehicle and reverse it;
+  * passive forces (rolling resistance, aerodynamic drag, friction brakes and the electric brake,
+    i.e. a negative tractive force: the drive never motors backwards, a negative torque is always
+    a braking request) always oppose the motion and can bring the vehicle to rest but never
+    reverse it. A positive tractive force is active even while the vehicle rolls back (the drive
+    is then generating, but it pushes forward and can restart the vehicle).
+At rest the rolling resistance and the friction brakes hold the vehicle up to their sum (static
+holding), so a braked vehicle stands on a grade; gravity rolls it back only when the active forces
+exceed that holding limit (e.g. released brakes on a grade).
+"""
+from __future__ import annotations
+
+import bisect
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+from raps_plant import signals
+from raps_plant.parameters import param, validate
+
+# Speed below which the vehicle is taken as standing [m/s]; far below any speed the
+# supervisor commands, far above the round-off of the integration.
+STANDSTILL_SPEED_MPS = 1e-6
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """Vehicle body parameters (seed 002 Table 1 and §4.1; values derived in config/apla100e.yaml)."""
+
+    mass_kg: float = param(21977.6, lo=0.0, lo_open=True,
+                           doc="vehicle mass M [kg]; derived from 38 808 N = 0.18*M*9.81 (seed 002 §4.1)")
+    rotating_mass_factor: float = param(1.0, lo=1.0, hi=1.5,
+                                        doc="M_eq / M [-]; 1.0: seed 002 eq. 1 gives no rotating-mass allowance")
+    rolling_resistance_coeff: float = param(0.0029, lo=0.0, hi=0.05,
+                                            doc="C_rr [-]; derived from 8 197 N at 35 permille, 9 km/h")
+    drag_coeff: float = param(0.8, lo=0.0, hi=3.0, doc="aerodynamic drag coefficient C_d [-]")
+    frontal_area_m2: float = param(10.35, lo=0.0, hi=20.0,
+                                   doc="frontal area A [m2]; 3.00 m x 3.45 m upper bound (seed 002 Table 1)")
+    air_density_kgpm3: float = param(1.225, lo=0.5, hi=1.5, doc="air density rho [kg/m3]")
+    adhesion_coeff: float = param(0.18, lo=0.0, hi=0.5, lo_open=True,
+                                  doc="wheel-rail adhesion coefficient mu [-] (seed 002 §4.1)")
+    adhesive_weight_share: float = param(1.0, lo=0.0, hi=1.0, lo_open=True,
+                                         doc="share of the weight on the driven wheels [-]")
+    gravity_mps2: float = param(9.81, lo=9.7, hi=9.9, doc="gravitational acceleration g [m/s2]")
+
+    equivalent_mass_kg: float = field(init=False, repr=False)
+
+    def __post_init__(self) -> None:
+        validate(self, "vehicle.")
+        object.__setattr__(self, "equivalent_mass_kg", self.mass_kg * self.rotating_mass_factor)
+
+
+@dataclass(frozen=True)
+class TrackParams:
+    """Track gradient: a constant, optionally overridden by a piecewise-constant profile.
+
+    From ``profile_position_m[i]`` on, the gradient is ``profile_gradient_permille[i]``; before the
+    first profile position (and without a profile) it is ``gradient_permille``.
+    """
+
+    gradient_permille: float = param(0.0, lo=-100.0, hi=100.0,
+                                     doc="constant track gradient [permille], + uphill forward")
+    profile_position_m: tuple = param([], lo=-1e7, hi=1e7,
+                                      doc="start positions of the gradient profile segments [m], increasing")
+    profile_gradient_permille: tuple = param([], lo=-100.0, hi=100.0,
+                                             doc="gradient of each profile segment [permille]")
+
+    def __post_init__(self) -> None:
+        validate(self, "track.")
+        if len(self.profile_position_m) != len(self.profile_gradient_permille):
+            raise ValueError(
+                f"track.profile_position_m has {len(self.profile_position_m)} entries but "
+                f"track.profile_gradient_permille has {len(self.profile_gradient_permille)}; "
+                "they must have the same length")
+        positions = list(self.profile_position_m)
+        if any(b <= a for a, b in zip(positions, positions[1:])):
+            raise ValueError(f"track.profile_position_m = {self.profile_position_m!r} "
+                             "must be strictly increasing")
+
+    def gradient_at(self, position_m: float) -> float:
+        """Gradient [permille] at a position along the track."""
+        i = bisect.bisect_right(self.profile_position_m, position_m) - 1
+        return self.gradient_permille if i < 0 else self.profile_gradient_permille[i]
+
+
+@dataclass(frozen=True)
+class Resistance:
+    """The parts of the resistance to motion (seed 002 eq. 2), each positive against forward motion."""
+
+    rolling_n: float
+    aero_n: float
+    grade_n: float
+
+    @property
+    def total_n(self) -> float:
+        return self.rolling_n + self.aero_n + self.grade_n
+
+
+@dataclass(frozen=True)
+class VehicleState:
+    """Caller-owned state; the work terms let a run audit its mechanical energy."""
+
+    position_m: float = 0.0
+    speed_mps: float = 0.0
+    tractive_work_j: float = 0.0          # work of the drive's force on the vehicle (+ motoring)
+    friction_brake_work_j: float = 0.0    # heat in the friction brakes (>= 0)
+    rolling_work_j: float = 0.0           # >= 0
+    aero_work_j: float = 0.0              # >= 0
+    grade_work_j: float = 0.0             # potential energy gained (+ climbing)
+
+
+class VehicleDynamics:
+    """1-DOF train model, F - R_tot = M_eq·a (seed 002 eq. 1-3), adhesion-capped tractive effort."""
+
+    def __init__(self, vehicle: VehicleParams, track: TrackParams) -> None:
+        self.vehicle = vehicle
+        self.track = track
+
+    # -- helpers used by the drive, the supervisor and the sizing ------------------------------
+
+    def resistance_n(self, speed_mps: float, gradient_permille: float) -> Resistance:
+        """Resistance to motion at a speed, as if moving forward (seed 002 eq. 2)."""
+        p = self.vehicle
+        theta = math.atan(gradient_permille / 1000.0)
+        weight_n = p.mass_kg * p.gravity_mps2
+        return Resistance(
+            rolling_n=p.rolling_resistance_coeff * weight_n * math.cos(theta),
+            aero_n=0.5 * p.air_density_kgpm3 * p.drag_coeff * p.frontal_area_m2 * speed_mps * abs(speed_mps),
+            grade_n=weight_n * math.sin(theta))
+
+    def adhesion_limit_n(self, gradient_permille: float = 0.0) -> float:
+        """Largest force the driven wheels transmit, mu · adhesive weight (seed 002 §4.1)."""
+        p = self.vehicle
+        theta = math.atan(gradient_permille / 1000.0)
+        return p.adhesion_coeff * p.adhesive_weight_share * p.mass_kg * p.gravity_mps2 * math.cos(theta)
+
+    # -- component interface -------------------------------------------------------------------
+
+    def initial_state(self) -> VehicleState:
+        return VehicleState()
+
+    def initial_output(self, state: VehicleState) -> signals.Odometry:
+        return self._odometry(state)
+
+    def step(self, state: VehicleState, *, drive_state: signals.DriveState,
+             dt_s: float) -> tuple[VehicleState, signals.Odometry]:
+        """Advance by dt_s with the drive's forces held over the step (zero-order hold)."""
+        if not dt_s > 0.0:
+            raise ValueError(f"dt_s must be > 0, got {dt_s}")
+        gradient = self.track.gradient_at(state.position_m)
+        adhesion = self.adhesion_limit_n(gradient)
+        tractive = min(max(drive_state.tractive_force_n, -adhesion), adhesion)
+        brake = min(max(drive_state.friction_brake_force_n, 0.0), adhesion)
+        electric_brake = tractive < 0.0
+        res = self.resistance_n(state.speed_mps, gradient)
+
+        # The electric brake opposes the motion like the friction brake.
+        active_n = (0.0 if electric_brake else tractive) - res.grade_n
+        passive_n = res.rolling_n + brake + (-tractive if electric_brake else 0.0)
+        # Drag uses the speed at the start of the step (semi-implicit; a few N at 2.5 m/s).
+        drag_n = abs(res.aero_n)
+        mass = self.vehicle.equivalent_mass_kg
+
+        v0 = state.speed_mps
+        if abs(v0) <= STANDSTILL_SPEED_MPS:
+            v1, dist = self._from_rest(active_n, res.rolling_n + brake, mass, dt_s)
+        else:
+            direction = math.copysign(1.0, v0)
+            accel = (active_n - direction * (passive_n + drag_n)) / mass
+            v1 = v0 + accel * dt_s
+            if v1 * direction > 0.0:
+                dist = 0.5 * (v0 + v1) * dt_s
+            else:
+                # Passive forces stop the vehicle inside the step: stop exactly, then see whether
+                # the active forces overcome the static holding (rolling + friction brake).
+                t_stop = -v0 / accel
+                dist = 0.5 * v0 * t_stop
+                v1, dist_rest = self._from_rest(active_n, res.rolling_n + brake, mass, dt_s - t_stop)
+                dist += dist_rest
+
+        new_state = self._accumulate(state, v0, v1, dist, tractive, brake, electric_brake, res, dt_s)
+        return new_state, self._odometry(new_state)
+
+    # -- internals -------------------------------------------------------------------------------
+
+    @staticmethod
+    def _from_rest(active_n: float, holding_n: float, mass_kg: float, dt_s: float) -> tuple[float, float]:
+        """(speed, distance) after dt_s starting at rest; held while |active| <= holding."""
+        if abs(active_n) <= holding_n or dt_s <= 0.0:
+            return 0.0, 0.0
+        accel = (active_n - math.copysign(holding_n, active_n)) / mass_kg
+        return accel * dt_s, 0.5 * accel * dt_s * dt_s
+
+    def _accumulate(self, state: VehicleState, v0: float, v1: float, dist: float, tractive: float,
+                    brake: float, electric_brake: bool, res: Resistance, dt_s: float) -> VehicleState:
+        # Travelled path length for the dissipative terms: |dist| is exact unless the vehicle
+        # reversed inside the step, which only active forces can do after a stop (rare, small).
+        path = abs(dist)
+        if electric_brake:
+            tractive_work = tractive * path
+        else:
+            tractive_work = tractive * dist
+        # Aerodynamic work with the mean of v0|v0| and v1|v1| over the path (drag ∝ v²).
+        aero_coeff = 0.5 * self.vehicle.air_density_kgpm3 * self.vehicle.drag_coeff * self.vehicle.frontal_area_m2
+        aero_work = aero_coeff * 0.5 * (v0 * v0 + v1 * v1) * path
+        return dataclasses.replace(
+            state,
+            position_m=state.position_m + dist,
+            speed_mps=v1,
+            tractive_work_j=state.tractive_work_j + tractive_work,
+            friction_brake_work_j=state.friction_brake_work_j + brake * path,
+            rolling_work_j=state.rolling_work_j + res.rolling_n * path,
+            aero_work_j=state.aero_work_j + aero_work,
+            grade_work_j=state.grade_work_j + res.grade_n * dist)
+
+    def _odometry(self, state: VehicleState) -> signals.Odometry:
+        return signals.Odometry(position_m=state.position_m, speed_mps=state.speed_mps,
+                                gradient_permille=self.track.gradient_at(state.position_m))
+
+    def kinetic_energy_j(self, state: VehicleState) -> float:
+        """Kinetic energy including the rotating-mass allowance [J]."""
+        return 0.5 * self.vehicle.equivalent_mass_kg * state.speed_mps ** 2
