@@ -1,0 +1,212 @@
+"""Battery/BMS component: pack model + SOC estimator + limits, stepped in Jacobi lockstep (DESIGN.md).
+
+Per step (inputs stamped t_{k-1}): demand D = signals.bus_demand_w. D > 0: the pack delivers
+min(D, discharge_power_limit_w published at t_{k-1}), the rest is unserved. D < 0: the pack accepts
+min(-D, charge_power_limit_w published at t_{k-1}) -- the number the chopper reads from the same
+PackState -- the rest is rejected (the chopper's job). The pack is advanced at that terminal power, then
+measured (noise, bias), estimated, and the limits for the next step computed from the new state.
+
+Limits hold the pack, over one step of length ``horizon`` (the last step's dt), inside: the current
+limit (continuous, or peak while the 60 s budget lasts), the voltage window (572 V; charge up to the
+chopper threshold 728 V), and the SOC window [soc_min, soc_max] (DOD 80 %, seed 002 §4.2).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from raps_bms.battery_pack import BatteryPack, BatteryParams, PackModelState
+from raps_bms.soc_estimator import EstimatorState, SocEstimator
+from raps_plant import signals
+from raps_plant.parameters import param, validate
+
+
+def battery_state_current_a(pack_current_a: float) -> float:
+    """PackState current (+ discharge) to sensor_msgs/BatteryState current (negative when discharging)."""
+    return -pack_current_a
+
+
+@dataclass(frozen=True)
+class BmsParams:
+    """BMS limits, sensors and EKF tuning (seed 002 §4.2 DOD, Table 4 peak, §4.3 chopper threshold)."""
+
+    soc_min: float = param(0.20, lo=0.0, hi=1.0, doc="lowest SOC discharged to [-], DOD 80 %, seed 002 §4.2")
+    soc_max: float = param(1.0, lo=0.0, hi=1.0, doc="highest SOC charged to [-]")
+    charge_voltage_limit_v: float = param(728.0, lo=0.0, lo_open=True,
+                                          doc="terminal voltage ceiling on charge [V], chopper threshold")
+    peak_recovery_s: float = param(600.0, lo=0.0, lo_open=True,
+                                   doc="time to refill the empty 60 s peak budget at <= nominal current [s]")
+    limit_horizon_s: float = param(1.0, lo=0.0, lo_open=True,
+                                   doc="horizon of the first published limits, before any step [s]")
+    seed: int = param(2026, lo=0, doc="seed of the sensor-noise generator [-]")
+    current_noise_std_a: float = param(0.5, lo=0.0, doc="current sensor noise std [A]")
+    current_bias_a: float = param(1.0, doc="current sensor offset [A], + reads more discharge")
+    voltage_noise_std_v: float = param(0.5, lo=0.0, doc="voltage sensor noise std [V]")
+    initial_soc_error: float = param(0.0, lo=-1.0, hi=1.0, doc="initial estimate minus true SOC [-]")
+    ekf_initial_soc_std: float = param(0.1, lo=0.0, lo_open=True, doc="EKF initial SOC std [-]")
+    ekf_initial_bias_std_a: float = param(3.0, lo=0.0, lo_open=True, doc="EKF initial bias std [A]")
+    ekf_bias_walk_std_a_per_sqrt_s: float = param(1e-3, lo=0.0, doc="EKF bias random walk [A/sqrt(s)]")
+    ekf_voltage_model_std_v: float = param(3.0, lo=0.0, doc="EKF voltage model error std [V]")
+
+    def __post_init__(self) -> None:
+        validate(self, prefix="bms.")
+        if self.soc_min >= self.soc_max:
+            raise ValueError(f"bms.soc_min = {self.soc_min!r} must be < bms.soc_max = {self.soc_max!r}")
+
+
+@dataclass(frozen=True)
+class BmsState:
+    """Caller-owned state of the battery/BMS component."""
+
+    pack: PackModelState
+    estimator: EstimatorState
+    step_index: int
+    horizon_s: float
+    peak_budget_s: float
+    charge_power_limit_w: float
+    discharge_power_limit_w: float
+    energy_out_j: float = 0.0
+    energy_in_j: float = 0.0
+    source_energy_out_j: float = 0.0
+    loss_energy_j: float = 0.0
+
+
+class Bms:
+    """Battery pack + SOC estimator + limits; step(state, drive_state=, power_flow=, dt_s) -> PackState."""
+
+    def __init__(self, battery: BatteryParams, bms: BmsParams) -> None:
+        if not battery.min_voltage_v < bms.charge_voltage_limit_v:
+            raise ValueError(f"bms.charge_voltage_limit_v = {bms.charge_voltage_limit_v!r} must be > "
+                             f"battery.min_voltage_v = {battery.min_voltage_v!r}")
+        self.battery_params = battery
+        self.params = bms
+        self.pack = BatteryPack(battery)
+        self.estimator = SocEstimator(
+            self.pack, current_noise_std_a=bms.current_noise_std_a, voltage_noise_std_v=bms.voltage_noise_std_v,
+            initial_soc_std=bms.ekf_initial_soc_std, initial_bias_std_a=bms.ekf_initial_bias_std_a,
+            bias_walk_std_a_per_sqrt_s=bms.ekf_bias_walk_std_a_per_sqrt_s,
+            voltage_model_std_v=bms.ekf_voltage_model_std_v)
+        self._charge_voltage_v = min(bms.charge_voltage_limit_v, battery.max_voltage_v)
+
+    # -- state and output -------------------------------------------------------------------------
+    def initial_state(self) -> BmsState:
+        pack = self.pack.initial_state()
+        soc = self.pack.soc(pack)
+        estimator = self.estimator.initial_state(soc + self.params.initial_soc_error)
+        peak = self.battery_params.peak_duration_s
+        charge, discharge = self.power_limits_w(pack, peak, self.params.limit_horizon_s)
+        return BmsState(pack=pack, estimator=estimator, step_index=0, horizon_s=self.params.limit_horizon_s,
+                        peak_budget_s=peak, charge_power_limit_w=charge, discharge_power_limit_w=discharge)
+
+    def initial_output(self, state: BmsState) -> signals.PackState:
+        voltage = self.pack.terminal_voltage_v(self.pack.soc(state.pack), 0.0, state.pack.filtered_current_a)
+        current_m, voltage_m = self._measure(state.step_index, 0.0, voltage)
+        return self._output(state, voltage=voltage, ocv=voltage, current=0.0, demand=0.0, rejected=0.0,
+                            unserved=0.0, loss=0.0, current_m=current_m, voltage_m=voltage_m)
+
+    def step(self, state: BmsState, *, drive_state: signals.DriveState, power_flow: signals.PowerFlow,
+             dt_s: float) -> tuple[BmsState, signals.PackState]:
+        if not dt_s > 0.0:
+            raise ValueError(f"dt_s = {dt_s!r} must be > 0")
+        demand = signals.bus_demand_w(drive_state, power_flow)
+        rejected = unserved = 0.0
+        if demand > 0.0:
+            request = min(demand, state.discharge_power_limit_w)
+            unserved = demand - request
+        elif demand < 0.0:
+            request = -min(-demand, state.charge_power_limit_w)
+            rejected = -demand + request
+        else:
+            request = 0.0
+        sol = self.pack.solve(state.pack, request, dt_s)
+        # Only a discharge can be unreachable (beyond E^2/(4R)); a charge always has a real root.
+        unserved += sol.unserved_power_w
+        pack = self.pack.advance(state.pack, sol.current_a, dt_s)
+
+        loss = self.battery_params.internal_resistance_ohm * sol.current_a ** 2
+        step_index = state.step_index + 1
+        current_m, voltage_m = self._measure(step_index, sol.current_a, sol.terminal_voltage_v)
+        estimator = self.estimator.step(state.estimator, current_m, voltage_m, dt_s)
+        peak_budget = self._peak_budget_s(state.peak_budget_s, sol.current_a, dt_s)
+        charge_limit, discharge_limit = self.power_limits_w(pack, peak_budget, dt_s)
+        new_state = BmsState(
+            pack=pack, estimator=estimator, step_index=step_index, horizon_s=dt_s, peak_budget_s=peak_budget,
+            charge_power_limit_w=charge_limit, discharge_power_limit_w=discharge_limit,
+            energy_out_j=state.energy_out_j + max(sol.power_w, 0.0) * dt_s,
+            energy_in_j=state.energy_in_j + max(-sol.power_w, 0.0) * dt_s,
+            source_energy_out_j=state.source_energy_out_j + sol.source_voltage_v * sol.current_a * dt_s,
+            loss_energy_j=state.loss_energy_j + loss * dt_s)
+        out = self._output(new_state, voltage=sol.terminal_voltage_v, ocv=sol.source_voltage_v,
+                           current=sol.current_a, demand=demand, rejected=rejected, unserved=unserved,
+                           loss=loss, current_m=current_m, voltage_m=voltage_m)
+        return new_state, out
+
+    # -- limits -----------------------------------------------------------------------------------
+    def current_limit_a(self, peak_budget_s: float, horizon_s: float) -> float:
+        """Peak current while the 60 s budget covers the whole next step, nominal current otherwise."""
+        b = self.battery_params
+        # A budget shorter than a step grants nothing: a partial grant would be refilled and spent
+        # again every other step, running above nominal for longer than the budget allows.
+        return b.peak_current_a if peak_budget_s >= horizon_s * (1.0 - 1e-9) else b.nominal_current_a
+
+    def _peak_budget_s(self, budget_s: float, current_a: float, dt_s: float) -> float:
+        b = self.battery_params
+        if abs(current_a) > b.nominal_current_a:
+            return max(budget_s - dt_s, 0.0)
+        return min(budget_s + dt_s * b.peak_duration_s / self.params.peak_recovery_s, b.peak_duration_s)
+
+    def power_limits_w(self, pack: PackModelState, peak_budget_s: float, horizon_s: float) -> tuple[float, float]:
+        """(charge, discharge) terminal power limits [W] for a step of ``horizon_s`` from ``pack``."""
+        b, m = self.battery_params, self.params
+        soc = self.pack.soc(pack)
+        i_limit = self.current_limit_a(peak_budget_s, horizon_s)
+        coulomb_per_step = horizon_s / b.capacity_c
+
+        g, b_gain = self.pack.filter_gains(horizon_s)
+        discharge = self._limit_power_w(pack, horizon_s, g, b_gain, +1.0, [
+            i_limit, max(soc - m.soc_min, 0.0) / coulomb_per_step], b.min_voltage_v)
+        charge = self._limit_power_w(pack, horizon_s, g, b_gain, -1.0, [
+            i_limit, max(m.soc_max - soc, 0.0) / coulomb_per_step], self._charge_voltage_v)
+        return charge, discharge
+
+    def _limit_power_w(self, pack: PackModelState, horizon_s: float, g: float, b_gain: float, sign: float,
+                       current_caps_a: list[float], voltage_bound_v: float) -> float:
+        """Largest terminal power magnitude in direction ``sign`` (+1 discharge) within the caps."""
+        # The eq. 9/10 branch of the coming step is the sign of i* at its end; try the direction's own
+        # branch first and switch if the filtered current would not have crossed zero yet.
+        discharging = sign > 0.0
+        for _ in range(2):
+            e_c, r_pol, r = self.pack.linearised_terminal(pack, horizon_s, discharging)
+            r_tot = r_pol + r
+            voltage_cap = max(sign * (e_c - voltage_bound_v), 0.0) / r_tot
+            # On discharge, beyond E/(2R) more current gives less power (eq. 3-38 has no root past it).
+            caps = current_caps_a + [voltage_cap] + ([e_c / (2.0 * r_tot)] if sign > 0.0 else [])
+            current = sign * min(caps)
+            if (g * pack.filtered_current_a + b_gain * current >= 0.0) == discharging:
+                break
+            discharging = not discharging
+        return max(sign * (e_c * current - r_tot * current * current), 0.0)
+
+    # -- sensors and output -----------------------------------------------------------------------
+    def _measure(self, step_index: int, current_a: float, voltage_v: float) -> tuple[float, float]:
+        """Measured current and voltage: counter-based RNG, so a state replays the same noise."""
+        rng = np.random.Generator(np.random.Philox(key=self.params.seed, counter=step_index))
+        n_i, n_v = rng.standard_normal(2)
+        m = self.params
+        return (float(current_a + m.current_bias_a + m.current_noise_std_a * n_i),
+                float(voltage_v + m.voltage_noise_std_v * n_v))
+
+    def _output(self, state: BmsState, *, voltage: float, ocv: float, current: float, demand: float,
+                rejected: float, unserved: float, loss: float, current_m: float,
+                voltage_m: float) -> signals.PackState:
+        soc = self.pack.soc(state.pack)
+        est = state.estimator
+        return signals.PackState(
+            voltage_v=voltage, ocv_v=ocv, current_a=current, power_w=voltage * current, bus_demand_w=demand,
+            rejected_power_w=rejected, unserved_power_w=unserved, soc=soc, soc_estimated=est.soc,
+            soc_error=est.soc - soc, soc_estimate_std=est.soc_std, current_measured_a=current_m,
+            voltage_measured_v=voltage_m, charge_power_limit_w=state.charge_power_limit_w,
+            discharge_power_limit_w=state.discharge_power_limit_w, loss_w=loss,
+            energy_out_j=state.energy_out_j, energy_in_j=state.energy_in_j)
+
