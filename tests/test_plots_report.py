@@ -1,0 +1,78 @@
+"""Plots (seed 002 Figs. 11-17 kinds) and the Markdown report that embeds them."""
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from raps_tools import analysis, plots, report, sizing
+from test_analysis import make_series
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+CONFIG = Path(__file__).resolve().parents[1] / "src" / "raps_plant" / "config" / "apla100e.yaml"
+
+
+@pytest.fixture(scope="module")
+def run():
+    series = make_series()
+    t = np.arange(0.0, 199.0, 1.0)
+    energy = np.interp(t, series["time_s"], analysis.traces(series)["energy_kwh"])
+    reference = {"time_s": t, "energy_kwh": 1.02 * energy, "voltage_v": np.full(t.size, 655.0)}
+    return series, reference, analysis.analyze(series, reference=reference)
+
+
+@pytest.fixture(scope="module")
+def written(run, tmp_path_factory):
+    series, reference, result = run
+    out = tmp_path_factory.mktemp("run")
+    pngs = plots.plot_all(series, result, out / "plots", reference)
+    path = report.write_report(out / "report.md", result, pngs, sizing.size_from_file(CONFIG))
+    return pngs, path
+
+
+def test_every_plot_is_a_png(written):
+    pngs, _ = written
+    assert set(pngs) == {"speed_torque_power", "cumulative_energy", "reference_errors", "efficiency_speed",
+                         "soc", "voltage_current"}
+    for path in pngs.values():
+        assert path.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_no_error_plot_without_reference(run, tmp_path):
+    series, _, _ = run
+    pngs = plots.plot_all(series, analysis.analyze(series), tmp_path)
+    assert "reference_errors" not in pngs
+
+
+def test_report_embeds_the_plots_by_relative_path(written):
+    pngs, path = written
+    text = path.read_text()
+    links = re.findall(r"!\[[^\]]*\]\(([^)]+)\)", text)
+    assert sorted(links) == sorted(f"plots/{p.name}" for p in pngs.values())
+    for link in links:
+        assert (path.parent / link).is_file()
+
+
+def test_report_holds_kpis_errors_sizing_and_seed_notes(written):
+    text = written[1].read_text()
+    assert "| energy_consumed_kwh |" in text
+    assert "## Against the reference (seed 002 Tables 7-8)" in text
+    assert "| energy_kwh |" in text and "| voltage_v |" in text
+    assert "P_EM, motor power (eq. 15) [kW] | 21.57" in text
+    assert "swaps the two resistances" in text
+    assert "5-year verdict | passes" in text
+
+
+def test_write_run_report_is_the_whole_chain(tmp_path):
+    path = report.write_run_report(tmp_path, make_series(), co2_kg_per_kg_fuel=3.16, config=CONFIG)
+    assert path == tmp_path / "report.md"
+    assert (tmp_path / "plots" / "speed_torque_power.png").is_file()
+    assert "## Sizing (seed 002 eq. 14-25)" in path.read_text()
+
+
+def test_plots_name_a_missing_signal(tmp_path):
+    series = {k: v for k, v in make_series().items() if k != "drive_state.torque_nm"}
+    with pytest.raises(analysis.SeriesError, match="drive_state.torque_nm"):
+        plots.plot_all(series, analysis.analyze(series), tmp_path)
