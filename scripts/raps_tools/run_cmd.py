@@ -1,0 +1,80 @@
+"""`raps run`: run one mission with the node graph (default) or the in-process engine.
+
+A thin dispatcher: it owns the command-line flags; ``raps_tools.orchestrator.main(args)`` (graph) and
+``raps_tools.engine.main(args)`` (inprocess) do the work and return the exit status. Both are
+imported only when chosen, so the graph engine's rclpy is never loaded for an in-process run.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import math
+
+from raps_tools import CommandError
+
+DEFAULT_MISSION = 'work_cycle_40min'
+ENGINE_MODULES = {
+    'graph': 'raps_tools.orchestrator',
+    'inprocess': 'raps_tools.engine',
+}
+
+
+def _positive_float(text: str) -> float:
+    value = float(text)
+    if not (math.isfinite(value) and value > 0.0):
+        raise argparse.ArgumentTypeError(f'must be a finite number > 0, got {text}')
+    return value
+
+
+def _finite_float(text: str) -> float:
+    value = float(text)
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f'must be a finite number, got {text}')
+    return value
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f'must be an integer >= 1, got {text}')
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument('--engine', choices=sorted(ENGINE_MODULES), default='graph',
+                        help='graph: the five nodes as separate processes, recorded to an MCAP bag; '
+                             'inprocess: the same components stepped in one Python process '
+                             '(default: %(default)s)')
+    parser.add_argument('--mission', default=DEFAULT_MISSION, metavar='NAME|FILE',
+                        help='a mission of raps_controller/config/missions by name, or a mission '
+                             'YAML file (default: %(default)s)')
+    parser.add_argument('--gradient-permille', type=_finite_float, default=0.0, metavar='X',
+                        help='track gradient in per mille, positive uphill (default: %(default)s)')
+    parser.add_argument('--step-s', type=_positive_float, default=0.1, metavar='DT',
+                        help='simulation step in seconds (default: %(default)s)')
+    parser.add_argument('--out', metavar='DIR', default=None,
+                        help='output directory for the bag and the report '
+                             '(default: chosen by the engine under runs/)')
+    parser.add_argument('--namespace', metavar='NS', default=None,
+                        help='ROS namespace of the vehicle (default: none)')
+    parser.add_argument('--vehicles', type=_positive_int, default=1, metavar='N',
+                        help='number of vehicles, each in its own namespace (default: %(default)s)')
+    parser.add_argument('--realtime', action='store_true',
+                        help='pace the simulation clock to wall time instead of running flat out')
+    parser.add_argument('--json', action='store_true',
+                        help='print the KPIs as one JSON object on stdout')
+    parser.add_argument('--config', metavar='FILE', default=None,
+                        help='vehicle parameter file (default: raps_plant/config/apla100e.yaml)')
+
+
+def main(args: argparse.Namespace) -> int:
+    module_name = ENGINE_MODULES[args.engine]
+    try:
+        engine = importlib.import_module(module_name)
+    except ModuleNotFoundError as error:
+        if error.name not in (module_name, 'raps_tools'):
+            raise
+        raise CommandError(f"engine '{args.engine}' is not available: module {module_name} "
+                           f"is not installed in this tree") from error
+    return int(engine.main(args))

@@ -1,0 +1,42 @@
+"""Test-session set-up for tests/.
+
+The rule: tests import Python from the working tree, node processes run the built workspace.
+
+- This file prepends ``src/raps_plant``, ``src/raps_bms``, ``src/raps_controller``, ``scripts/``
+  (for ``raps_tools``) and ``tests/`` (for ``ros_helpers``) to ``sys.path`` of the pytest process
+  only. Pure-Python tests therefore exercise the files being edited, with or without a build.
+- ``raps_msgs`` has no Python source in the tree: it is imported from ``ros2_ws/install`` (on the
+  path through ``scripts/env.sh``, which ``scripts/test`` sources).
+- Subprocesses (nodes, the orchestrator, ``scripts/raps``) do not inherit ``sys.path``: they get
+  ``ros_helpers.built_environment()`` and run the executables under
+  ``ros2_ws/install/<pkg>/lib/<pkg>/``. ``scripts/setup`` (run by ``scripts/test``) rebuilds the
+  workspace whenever anything under ``src/`` changed, so both see the same code.
+- Every test session gets its own ``ROS_DOMAIN_ID`` (unless one is set already) and keeps discovery
+  on this host, so concurrent test runs on one machine do not hear each other; child processes
+  inherit both through ``os.environ``.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SOURCE_DIRS = (
+    ROOT / 'src' / 'raps_plant',
+    ROOT / 'src' / 'raps_bms',
+    ROOT / 'src' / 'raps_controller',
+    ROOT / 'scripts',
+    ROOT / 'tests',
+)
+
+for directory in reversed(SOURCE_DIRS):
+    if str(directory) not in sys.path:
+        sys.path.insert(0, str(directory))
+
+if 'ROS_DOMAIN_ID' not in os.environ:
+    # 1..100 keeps every Fast DDS port of a domain inside the non-ephemeral port range.
+    os.environ['ROS_DOMAIN_ID'] = str(random.SystemRandom().randint(1, 100))
+os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')

@@ -1,0 +1,109 @@
+"""Run processes in the built RAPS environment from tests, and always get rid of them again.
+
+``built_environment()`` is the environment of ``source scripts/env.sh`` (venv + ros2_ws overlay), so
+these helpers work under ``scripts/test`` and under a bare ``pytest`` alike, as long as
+``scripts/setup`` has built the workspace. ``started(...)`` is a context manager that stops the
+process on exit with SIGINT, then SIGTERM, then SIGKILL (processes spinning an EventsExecutor were
+seen surviving SIGTERM), and reaps it. Nothing here imports rclpy.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import os
+import signal
+import subprocess
+import sys
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+SCRIPTS = ROOT / 'scripts'
+INSTALL = ROOT / 'ros2_ws' / 'install'
+ENV_SH = SCRIPTS / 'env.sh'
+
+# Seconds granted to each stop signal before escalating to the next.
+STOP_GRACE_S = (5.0, 3.0, 3.0)
+
+
+@functools.cache
+def _sourced_environment() -> dict[str, str]:
+    completed = subprocess.run(
+        ['bash', '-c', 'source "$1" >&2 && env -0', 'env.sh', str(ENV_SH)],
+        capture_output=True, check=False, env=os.environ.copy())
+    if completed.returncode != 0:
+        raise RuntimeError(f'source scripts/env.sh failed (run scripts/setup first): '
+                           f'{completed.stderr.decode(errors="replace").strip()}')
+    pairs = (item.split('=', 1) for item in completed.stdout.decode().split('\0') if '=' in item)
+    return dict(pairs)
+
+
+def built_environment(overrides: Mapping[str, str] | None = None) -> dict[str, str]:
+    """A fresh copy of the built environment, with ``overrides`` applied.
+
+    ROS_DOMAIN_ID and ROS_AUTOMATIC_DISCOVERY_RANGE come from this process's environment (set per
+    test session by conftest.py) so that every child of one test run shares one isolated domain.
+    """
+    env = dict(_sourced_environment())
+    for name in ('ROS_DOMAIN_ID', 'ROS_AUTOMATIC_DISCOVERY_RANGE'):
+        if name in os.environ:
+            env[name] = os.environ[name]
+    # Children print as they go, so a timeout still shows how far they got.
+    env['PYTHONUNBUFFERED'] = '1'
+    if overrides:
+        env.update(overrides)
+    return env
+
+
+def installed_executable(package: str, executable: str) -> Path:
+    """The `ros2 run <package> <executable>` file of the built workspace."""
+    return INSTALL / package / 'lib' / package / executable
+
+
+def python_command(code: str) -> list[str]:
+    """A command running ``code`` with the venv's python (the one the built env puts first)."""
+    return ['python', '-c', code]
+
+
+def stop(process: subprocess.Popen, grace_s: Sequence[float] = STOP_GRACE_S) -> int:
+    """Stop ``process`` (and its process group): SIGINT, SIGTERM, SIGKILL; return its exit code."""
+    for sig, wait_s in zip((signal.SIGINT, signal.SIGTERM, signal.SIGKILL), grace_s):
+        if process.poll() is not None:
+            break
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(process.pid, sig)
+        with contextlib.suppress(subprocess.TimeoutExpired):
+            process.wait(timeout=wait_s)
+    return process.wait()
+
+
+@contextlib.contextmanager
+def started(command: Sequence[str], env: Mapping[str, str] | None = None,
+            cwd: Path = ROOT) -> Iterator[subprocess.Popen]:
+    """Start ``command`` in its own session (text pipes for stdout/stderr); stop and reap on exit."""
+    process = subprocess.Popen(
+        list(command), env=dict(env) if env is not None else built_environment(), cwd=cwd,
+        stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        start_new_session=True)
+    try:
+        yield process
+    finally:
+        stop(process)
+        for stream in (process.stdout, process.stderr):
+            if stream is not None:
+                stream.close()
+
+
+def run(command: Sequence[str], timeout_s: float, env: Mapping[str, str] | None = None,
+        cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """Run ``command`` to completion in the built environment; on timeout stop it and raise."""
+    with started(command, env=env, cwd=cwd) as process:
+        try:
+            stdout, stderr = process.communicate(timeout=timeout_s)
+        except subprocess.TimeoutExpired:
+            stop(process)
+            stdout, stderr = process.communicate()
+            sys.stderr.write(f'--- stdout of timed-out {command!r}\n{stdout}\n--- stderr\n{stderr}\n')
+            raise
+        return subprocess.CompletedProcess(list(command), process.returncode, stdout, stderr)
