@@ -43,6 +43,8 @@ class DriveParams:
                                       doc="gearbox efficiency eta_t [-] (seed 002 eq. 15)")
     wheel_radius_m: float = param(0.4674, lo=0.1, hi=1.0, doc="wheel radius r [m], derived from eq. 17")
     motor_max_torque_nm: float = param(473.0, lo=0.0, lo_open=True, doc="T_max [Nm] (seed 002 eq. 16)")
+    motor_rated_power_w: float = param(25e3, lo=0.0, lo_open=True,
+                                       doc="continuous rating [W] (seed 002 §4.1); checked by the sizing")
     motor_peak_power_w: float = param(56e3, lo=0.0, lo_open=True,
                                       doc="shaft power of the constant-power region [W]")
     motor_max_speed_radps: float = param(628.3, lo=0.0, lo_open=True, doc="maximum motor speed [rad/s]")
