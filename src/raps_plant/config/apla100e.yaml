@@ -181,11 +181,11 @@
     # --- loads (owner: controller) ---
     loads:
       # calibrated once to seed 002 Fig. 12 (40-min cycle at 0 permille consumes ~3 kWh), dt 0.1 s:
-      #   traction alone (loads at 0, real models): 0.5598 kWh drawn - 0.1654 kWh regenerated
-      #   = 0.3945 kWh net out of the pack; equipment 6 kW x 20 movements x 40 s = 1.3333 kWh;
+      #   traction alone (loads at 0, real models): 0.5598 kWh drawn - 0.1658 kWh regenerated
+      #   = 0.3940 kWh net out of the pack; equipment 6 kW x 20 movements x 40 s = 1.3333 kWh;
       #   the rest is the aux base load over the 2 401.1 s run:
-      #   (3.000 - 0.3945 - 1.3333) kWh x 3.6e6 J/kWh / 2401.1 s = 1 907 W
-      aux_power_w: 1907.0
+      #   (3.000 - 0.3940 - 1.3333) kWh x 3.6e6 J/kWh / 2401.1 s = 1 908 W
+      aux_power_w: 1908.0
       # assumed: crane/platform hydraulic power pack on the bus during an equipment movement (the seed
       # gives no figure; seed 002 Fig. 11 shows power drawn while standing)
       equipment_movement_power_w: 6000.0
@@ -200,9 +200,9 @@
       # assumed: railway service-brake rate (seed 002 gives none; its 60 kW braking peak at -35 permille
       # needs ~0.8 m/s2, the flat-track test "electric braking from 9 km/h to 0" gives no rate)
       decel_mps2: 0.5
-      # derived: pole placement of the PI on dv/dt = T tau eta_t / (r M_eq) with two steps of Jacobi
-      # dead time: 0.4 rad/s keeps > 40 deg phase margin up to dt = 0.5 s (supervisor.py docstring)
-      speed_loop_bandwidth_radps: 0.4
+      # derived: pole placement of the PI on dv/dt = T tau eta_t / (r M_eq) with 2.5 steps of Jacobi
+      # dead time: 0.3 rad/s keeps 67 deg phase margin at dt = 0.1 s, 32 deg at 0.5 s (supervisor.py)
+      speed_loop_bandwidth_radps: 0.3
       # derived: critically damped, no overshoot past the reference (and no regen/motoring chatter)
       speed_loop_damping: 1.0
       # derived: feed-forward of the reference acceleration and of the resistance at the gradient
@@ -240,3 +240,6 @@
     mission:
       # a name of src/raps_controller/config/missions/*.yaml or a mission YAML path (docs/missions.md)
       name: work_cycle_40min
+      # seed 002 §5: the experimental track was flat; replaces the mission file's gradient
+      # (raps run --gradient-permille)
+      gradient_permille: 0.0

@@ -1,0 +1,172 @@
+"""Run KPIs and the energy audit, from a run's time series (one code path for engine, graph and bags).
+
+``series`` is a dict of numpy arrays keyed ``"<signal>.<field>"`` plus ``"time_s"`` (docs/DESIGN.md),
+samples k = 0..N at t_k = k·dt, sample 0 being the initial outputs.
+
+Semantics
+- Energy integrals: E = Σ_{k≥1} P(t_k)·dt (the sample at t_k covers (t_{k-1}, t_k]).
+- ``energy_consumed_kwh``: net energy out of the pack terminals, pack.energy_out_j − energy_in_j at the
+  end minus at the start.
+- ``energy_traction_kwh``: drive DC power drawn while motoring, Σ max(drive_state.dc_power_w, 0)·dt.
+- ``energy_aux_kwh``: auxiliary base load + equipment, Σ (aux_power_w + equipment_power_w)·dt.
+- ``energy_regen_kwh``: regenerated energy actually accepted by the pack. In the Jacobi lockstep the
+  pack sample at t_k served the bus demand of the drive and power-flow samples at t_{k-1}, so the
+  pack's charging power at k, max(−pack.power_w[k], 0), is attributed to the drive's returned power
+  at k−1, max(−drive_state.dc_power_w[k−1], 0), first, and only the rest to the genset.
+  ``energy_regen_generated_kwh`` is what the drive returned to the bus (Σ_{k≥1} max(−dc, 0)·dt).
+- ``energy_chopper_kwh``: Σ chopper.power_w·dt; ``energy_genset_kwh``: Σ genset_power_w·dt;
+  ``fuel_kg``: Σ genset_fuel_rate_kgps·dt; ``co2_kg`` = fuel × the genset's CO₂ factor.
+- ``peak_propulsion_efficiency``: the largest mechanical-power-at-the-wheel / electrical-power-at-the-
+  battery ratio, F·v / P_DC, over the samples where the drive is motoring at steady speed
+  (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``) with P_DC ≥ ``MIN_PROPULSION_POWER_W``; v is the speed the drive
+  computed that sample from (odometry at k−1). No DC/DC: the drive's DC power is the battery's.
+  Seed 002 eq. 26 prints η = P_electrical / P_mechanical, which exceeds 1 when motoring; the
+  physically meaningful inverse is used. NaN when no sample qualifies.
+- Energy audit (FASTSim style, sources = sinks + losses): at every step k ≥ 1, with the pairing above,
+      pack.power_w[k] + genset[k−1] = drive dc[k−1] + aux[k−1] + equipment[k−1]
+                                      + chopper.power_w[k] + unabsorbed[k] − pack.unserved_power_w[k]
+  where unabsorbed = max(pack.rejected_power_w − chopper.power_w, 0) is surplus neither the pack nor
+  the resistor took (friction brakes). ``energy_balance_error_kwh`` is Σ(lhs − rhs)·dt; a
+  warning is logged when |error| exceeds ``BALANCE_TOLERANCE`` of the throughput.
+"""
+from __future__ import annotations
+
+import json
+import logging
+import math
+from typing import Any, Mapping
+
+import numpy as np
+
+LOG = logging.getLogger("raps.kpi")
+
+J_PER_KWH = 3.6e6
+# 4 % of the 25 kW rated motor: steady 9 km/h on the flat needs only ~1.7 kW at the wheel (the
+# seed's 86.7 % was measured there), so a 10 %-of-rated floor would exclude every steady sample.
+MIN_PROPULSION_POWER_W = 1000.0
+STEADY_ACCEL_MPS2 = 0.01
+BALANCE_TOLERANCE = 1e-3
+DIESEL_CO2_KG_PER_KG = 3.16   # carbon mass fraction ~0.862 × 44/12; the genset parameter is preferred
+
+KPI_KEYS = ("sim_time_s", "wall_time_s", "energy_consumed_kwh", "energy_traction_kwh", "energy_aux_kwh",
+            "energy_regen_kwh", "energy_chopper_kwh", "energy_genset_kwh", "fuel_kg", "co2_kg",
+            "soc_start", "soc_end", "soc_estimated_end", "peak_propulsion_efficiency",
+            "energy_balance_error_kwh")
+
+
+def _kwh(power_w: np.ndarray, dt_s: float) -> float:
+    return float(np.sum(power_w) * dt_s / J_PER_KWH)
+
+
+def balance_residual_w(series: Mapping[str, np.ndarray]) -> np.ndarray:
+    """Per-step residual lhs − rhs of the bus balance [W] for k = 1..N (see module docstring)."""
+    dc = series["drive_state.dc_power_w"]
+    aux = series["power_flow.aux_power_w"] + series["power_flow.equipment_power_w"]
+    gen = series["power_flow.genset_power_w"]
+    pack = series["pack.power_w"]
+    chopper = series["chopper.power_w"]
+    unabsorbed = np.maximum(series["pack.rejected_power_w"] - chopper, 0.0)
+    lhs = pack[1:] + gen[:-1]
+    rhs = dc[:-1] + aux[:-1] + chopper[1:] + unabsorbed[1:] - series["pack.unserved_power_w"][1:]
+    return lhs - rhs
+
+
+def propulsion_efficiency(series: Mapping[str, np.ndarray], dt_s: float) -> np.ndarray:
+    """F·v / P_DC for k = 1..N where motoring at steady speed with P_DC ≥ the floor; NaN elsewhere."""
+    dc = series["drive_state.dc_power_w"][1:]
+    force = series["drive_state.tractive_force_n"][1:]
+    mode = series["drive_state.mode"][1:]
+    speed = series["odometry.speed_mps"]
+    v_used = speed[:-1]
+    steady = np.abs(np.diff(speed)) <= STEADY_ACCEL_MPS2 * dt_s
+    ok = (mode == 1) & (dc >= MIN_PROPULSION_POWER_W) & steady
+    eta = np.full(dc.shape, math.nan)
+    eta[ok] = force[ok] * v_used[ok] / dc[ok]
+    return eta
+
+
+def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
+            co2_kg_per_kg_fuel: float = DIESEL_CO2_KG_PER_KG) -> dict[str, Any]:
+    """The KPI dict of a run (keys of ``KPI_KEYS`` but ``wall_time_s``, plus a few diagnostics)."""
+    if not dt_s > 0.0:
+        raise ValueError(f"dt_s must be > 0, got {dt_s}")
+    n = len(series["time_s"])
+    if n < 2:
+        raise ValueError(f"a run needs at least 2 samples, got {n}")
+    dc = series["drive_state.dc_power_w"]
+    pack = series["pack.power_w"]
+    gen = series["power_flow.genset_power_w"]
+    aux = series["power_flow.aux_power_w"][1:] + series["power_flow.equipment_power_w"][1:]
+    charge = np.maximum(-pack[1:], 0.0)
+    returned_prev = np.maximum(-dc[:-1], 0.0)
+    regen_accepted = np.minimum(charge, returned_prev)
+
+    out_j = series["pack.energy_out_j"]
+    in_j = series["pack.energy_in_j"]
+    consumed = ((out_j[-1] - in_j[-1]) - (out_j[0] - in_j[0])) / J_PER_KWH
+    fuel = float(np.sum(series["power_flow.genset_fuel_rate_kgps"][1:]) * dt_s)
+
+    residual = balance_residual_w(series)
+    error_kwh = _kwh(residual, dt_s)
+    throughput_kwh = (_kwh(np.maximum(dc[1:], 0.0), dt_s) + _kwh(np.maximum(-dc[1:], 0.0), dt_s)
+                      + _kwh(aux, dt_s) + _kwh(gen[1:], dt_s) + _kwh(series["chopper.power_w"][1:], dt_s))
+    relative = abs(error_kwh) / throughput_kwh if throughput_kwh > 0.0 else 0.0
+    if relative > BALANCE_TOLERANCE:
+        LOG.warning("energy balance error %.6f kWh is %.3g %% of the %.3f kWh throughput (tolerance %.3g %%)",
+                    error_kwh, 100 * relative, throughput_kwh, 100 * BALANCE_TOLERANCE)
+
+    eta = propulsion_efficiency(series, dt_s)
+    peak = float(np.nanmax(eta)) if np.any(~np.isnan(eta)) else math.nan
+    return {
+        "sim_time_s": float(series["time_s"][-1] - series["time_s"][0]),
+        "energy_consumed_kwh": float(consumed),
+        "energy_traction_kwh": _kwh(np.maximum(dc[1:], 0.0), dt_s),
+        "energy_aux_kwh": _kwh(aux, dt_s),
+        "energy_regen_kwh": _kwh(regen_accepted, dt_s),
+        "energy_regen_generated_kwh": _kwh(np.maximum(-dc[1:], 0.0), dt_s),
+        "energy_chopper_kwh": _kwh(series["chopper.power_w"][1:], dt_s),
+        "energy_genset_kwh": _kwh(gen[1:], dt_s),
+        "fuel_kg": fuel,
+        "co2_kg": fuel * co2_kg_per_kg_fuel,
+        "soc_start": float(series["pack.soc"][0]),
+        "soc_end": float(series["pack.soc"][-1]),
+        "soc_estimated_end": float(series["pack.soc_estimated"][-1]),
+        "peak_propulsion_efficiency": peak,
+        "energy_balance_error_kwh": error_kwh,
+        "energy_balance_relative_error": relative,
+        "energy_throughput_kwh": throughput_kwh,
+    }
+
+
+_UNITS = (("sim_time_s", "simulated time", "s", "{:.1f}"), ("wall_time_s", "wall time", "s", "{:.3f}"),
+          ("energy_consumed_kwh", "energy consumed (pack, net)", "kWh", "{:.4f}"),
+          ("energy_traction_kwh", "traction (drive DC, motoring)", "kWh", "{:.4f}"),
+          ("energy_aux_kwh", "aux + equipment", "kWh", "{:.4f}"),
+          ("energy_regen_kwh", "regen accepted by the pack", "kWh", "{:.4f}"),
+          ("energy_chopper_kwh", "braking chopper", "kWh", "{:.4f}"),
+          ("energy_genset_kwh", "genset to bus", "kWh", "{:.4f}"),
+          ("fuel_kg", "fuel", "kg", "{:.4f}"), ("co2_kg", "CO2", "kg", "{:.4f}"),
+          ("soc_start", "SOC start", "-", "{:.4f}"), ("soc_end", "SOC end", "-", "{:.4f}"),
+          ("soc_estimated_end", "SOC estimated end", "-", "{:.4f}"),
+          ("peak_propulsion_efficiency", "peak propulsion efficiency", "-", "{:.4f}"),
+          ("energy_balance_error_kwh", "energy balance error", "kWh", "{:.3e}"))
+
+
+def _json_ready(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, (np.floating, np.integer)):
+        return _json_ready(value.item())
+    return value
+
+
+def print_summary(kpis: Mapping[str, Any], as_json: bool) -> None:
+    """A human table; with ``as_json`` one JSON object as the last line of stdout (NaN → null)."""
+    width = max(len(label) for _, label, _, _ in _UNITS)
+    for key, label, unit, fmt in _UNITS:
+        if key in kpis:
+            value = kpis[key]
+            text = "n/a" if isinstance(value, float) and math.isnan(value) else fmt.format(value)
+            print(f"  {label:<{width}}  {text:>12} {unit}")
+    if as_json:
+        print(json.dumps({k: _json_ready(v) for k, v in kpis.items()}, sort_keys=True))

@@ -1,0 +1,235 @@
+"""Mission profiles: the phases of seed 002 Table 2 and a YAML format for custom missions.
+
+A mission is a flat sequence of phases on one track gradient:
+
+- ``traction``: start from standstill, run at ``speed_mps`` and stop after ``distance_m``
+  (Table 2 "traction start / traction work / traction stop");
+- ``equipment``: crane / platform movement for ``duration_s``, vehicle standing;
+- ``work_stop``: standing for work execution for ``duration_s``.
+
+Standing phases may override the equipment power of their kind (``equipment_power_w``); otherwise
+the defaults of the ``loads`` section apply (see :mod:`raps_controller.loads`).
+
+The built-in missions live as YAML in ``config/missions/`` (read by the engine and the nodes
+alike); the format is documented in ``docs/missions.md``. A phase list may contain
+``{repeat: N, phases: [...]}`` blocks, expanded here into the flat sequence.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+import yaml
+
+KIND_TRACTION = "traction"
+KIND_EQUIPMENT = "equipment"
+KIND_WORK_STOP = "work_stop"
+KINDS = (KIND_TRACTION, KIND_EQUIPMENT, KIND_WORK_STOP)
+
+MISSIONS_DIR = Path(__file__).resolve().parent.parent / "config" / "missions"
+DEFAULT_MISSION = "work_cycle_40min"
+
+_PHASE_FIELDS = {
+    KIND_TRACTION: {"kind", "name", "speed_mps", "distance_m"},
+    KIND_EQUIPMENT: {"kind", "name", "duration_s", "equipment_power_w"},
+    KIND_WORK_STOP: {"kind", "name", "duration_s", "equipment_power_w"},
+}
+_REQUIRED = {
+    KIND_TRACTION: ("speed_mps", "distance_m"),
+    KIND_EQUIPMENT: ("duration_s",),
+    KIND_WORK_STOP: ("duration_s",),
+}
+# 100 km/h is the towed speed (SPEC §2); nothing in a mission may ask for more.
+_MAX_SPEED_MPS = 100.0 / 3.6
+
+
+@dataclass(frozen=True)
+class Phase:
+    """One mission phase (seed 002 Table 2). NaN marks a field the kind does not use."""
+
+    kind: str
+    name: str
+    speed_mps: float = math.nan
+    distance_m: float = math.nan
+    duration_s: float = math.nan
+    # NaN: the loads-section default for this kind.
+    equipment_power_w: float = math.nan
+
+    def __post_init__(self) -> None:
+        if self.kind not in KINDS:
+            raise ValueError(f"phase {self.name!r}: kind = {self.kind!r} is not one of {{{', '.join(KINDS)}}}")
+        if self.kind == KIND_TRACTION:
+            _check(self.name, "speed_mps", self.speed_mps, 0.0, _MAX_SPEED_MPS)
+            _check(self.name, "distance_m", self.distance_m, 0.0, math.inf)
+        else:
+            _check(self.name, "duration_s", self.duration_s, 0.0, math.inf)
+            if not math.isnan(self.equipment_power_w):
+                _check(self.name, "equipment_power_w", self.equipment_power_w, 0.0, math.inf,
+                       lo_closed=True)
+
+
+def _check(phase: str, field: str, value: float, lo: float, hi: float, lo_closed: bool = False) -> None:
+    bad = isinstance(value, bool) or not isinstance(value, (int, float)) or math.isnan(value)
+    if bad or not (lo <= value if lo_closed else lo < value) or not value <= hi:
+        raise ValueError(f"phase {phase!r}: {field} = {value!r} is outside the allowed range "
+                         f"{'[' if lo_closed else '('}{lo:g}, {hi:g}]")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A named sequence of phases on a track of constant gradient [‰, + uphill]."""
+
+    name: str
+    phases: tuple[Phase, ...]
+    gradient_permille: float = 0.0
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.phases:
+            raise ValueError(f"mission {self.name!r} has no phases")
+        if not -100.0 <= self.gradient_permille <= 100.0:
+            raise ValueError(f"mission {self.name!r}: gradient_permille = {self.gradient_permille!r} "
+                             "is outside the allowed range [-100, 100]")
+
+    def with_gradient(self, gradient_permille: float) -> "Mission":
+        """The same phases on another gradient (``--gradient-permille``)."""
+        return Mission(self.name, self.phases, float(gradient_permille), self.description)
+
+    def count(self, kind: str) -> int:
+        return sum(1 for p in self.phases if p.kind == kind)
+
+    def timed_duration_s(self) -> float:
+        """Total duration of the standing (timed) phases [s]."""
+        return sum(p.duration_s for p in self.phases if p.kind != KIND_TRACTION)
+
+
+def _expand(items: Any, where: str) -> list[Mapping[str, Any]]:
+    if not isinstance(items, list):
+        raise ValueError(f"{where}: 'phases' must be a list, got {type(items).__name__}")
+    flat: list[Mapping[str, Any]] = []
+    for n, item in enumerate(items):
+        here = f"{where}[{n}]"
+        if not isinstance(item, Mapping):
+            raise ValueError(f"{here}: a phase must be a mapping, got {item!r}")
+        if "repeat" in item:
+            extra = sorted(set(item) - {"repeat", "phases"})
+            if extra:
+                raise ValueError(f"{here}: a repeat block takes only 'repeat' and 'phases', got {extra}")
+            count = item["repeat"]
+            if isinstance(count, bool) or not isinstance(count, int) or count < 1:
+                raise ValueError(f"{here}: repeat = {count!r} must be an integer >= 1")
+            if "phases" not in item:
+                raise ValueError(f"{here}: a repeat block needs 'phases'")
+            block = _expand(item["phases"], here + ".phases")
+            flat.extend(block * count)
+        else:
+            flat.append(item)
+    return flat
+
+
+def _phase_from_mapping(raw: Mapping[str, Any], index: int) -> Phase:
+    kind = raw.get("kind")  # absence is reported below with the phase number
+    label = f"phase {index}" + (f" ({raw['name']!r})" if "name" in raw else "")
+    if kind not in KINDS:
+        raise ValueError(f"{label}: kind = {kind!r} is not one of {{{', '.join(KINDS)}}}")
+    unknown = sorted(set(raw) - _PHASE_FIELDS[kind])
+    if unknown:
+        raise ValueError(f"{label}: unknown field(s) {', '.join(unknown)} for kind {kind!r}; "
+                         f"allowed: {', '.join(sorted(_PHASE_FIELDS[kind]))}")
+    missing = [f for f in _REQUIRED[kind] if f not in raw]
+    if missing:
+        raise ValueError(f"{label}: missing field(s) {', '.join(missing)} for kind {kind!r}")
+    values = {k: v for k, v in raw.items() if k not in ("kind", "name")}
+    for field, value in values.items():
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ValueError(f"{label}: {field} = {value!r} must be a number")
+    name = str(raw["name"]) if "name" in raw else f"{kind} {index}"
+    try:
+        return Phase(kind=kind, name=name, **{k: float(v) for k, v in values.items()})
+    except ValueError as err:
+        # Phase names itself as "phase 'name': ..."; the loader's label adds the phase number.
+        raise ValueError(f"{label}: {str(err).split(': ', 1)[1]}") from None
+
+
+def mission_from_mapping(document: Mapping[str, Any], source: str = "<mapping>") -> Mission:
+    """Build a :class:`Mission` from the parsed YAML document (top-level key ``mission``)."""
+    if not isinstance(document, Mapping) or "mission" not in document:
+        raise ValueError(f"{source}: expected a top-level 'mission:' mapping")
+    body = document["mission"]
+    allowed = {"name", "description", "gradient_permille", "phases"}
+    unknown = sorted(set(body) - allowed)
+    if unknown:
+        raise ValueError(f"{source}: unknown mission field(s) {', '.join(unknown)}; "
+                         f"allowed: {', '.join(sorted(allowed))}")
+    for key in ("name", "phases"):
+        if key not in body:
+            raise ValueError(f"{source}: mission.{key} is required")
+    gradient = body["gradient_permille"] if "gradient_permille" in body else 0.0
+    if isinstance(gradient, bool) or not isinstance(gradient, (int, float)):
+        raise ValueError(f"{source}: mission.gradient_permille = {gradient!r} must be a number")
+    raw_phases = _expand(body["phases"], f"{source}: mission.phases")
+    try:
+        phases = tuple(_phase_from_mapping(raw, i) for i, raw in enumerate(raw_phases))
+        return Mission(name=str(body["name"]), phases=phases, gradient_permille=float(gradient),
+                       description=str(body["description"]) if "description" in body else "")
+    except ValueError as err:
+        raise ValueError(f"{source}: {err}") from None
+
+
+def load_mission(path: str | Path) -> Mission:
+    """Read a mission YAML file (format: docs/missions.md)."""
+    path = Path(path)
+    try:
+        document = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise ValueError(f"cannot read mission file {path}: {err}") from None
+    return mission_from_mapping(document, str(path))
+
+
+def builtin_names() -> list[str]:
+    return sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml"))
+
+
+def resolve_mission(name_or_file: str | None) -> Mission:
+    """A built-in mission by name, or a mission YAML by path; ``None`` gives the default."""
+    key = DEFAULT_MISSION if name_or_file is None else name_or_file
+    candidate = Path(key)
+    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
+        return load_mission(candidate)
+    builtin = MISSIONS_DIR / f"{key}.yaml"
+    if not builtin.exists():
+        raise ValueError(f"unknown mission {key!r}: not a file and not one of {', '.join(builtin_names())}")
+    return load_mission(builtin)
+
+
+def traction_profile_s(phase: Phase, accel_mps2: float,
+                       decel_mps2: float) -> tuple[float, float, float, float]:
+    """Times of the speed reference of a traction phase: (t_accel_end, t_cruise_end, t_stop, v_peak).
+
+    Trapezoid: accelerate at ``accel_mps2`` to the phase speed, cruise, brake at ``decel_mps2`` to
+    stop at ``distance_m``; a triangle (lower peak speed) when the distance is too short to reach it.
+    """
+    v = phase.speed_mps
+    d = phase.distance_m
+    d_ramps = v * v / (2.0 * accel_mps2) + v * v / (2.0 * decel_mps2)
+    if d_ramps > d:
+        v = math.sqrt(2.0 * d * accel_mps2 * decel_mps2 / (accel_mps2 + decel_mps2))
+        d_ramps = d
+    t_accel = v / accel_mps2
+    t_cruise = t_accel + (d - d_ramps) / v
+    return t_accel, t_cruise, t_cruise + v / decel_mps2, v
+
+
+def speed_reference_mps(elapsed_s: float, profile: Sequence[float], accel_mps2: float,
+                        decel_mps2: float) -> float:
+    """Speed reference of a traction phase at ``elapsed_s`` into it, from :func:`traction_profile_s`."""
+    t_accel, t_cruise, t_stop, v = profile
+    if elapsed_s <= t_accel:
+        return accel_mps2 * elapsed_s
+    if elapsed_s <= t_cruise:
+        return v
+    if elapsed_s < t_stop:
+        return decel_mps2 * (t_stop - elapsed_s)
+    return 0.0

@@ -1,0 +1,113 @@
+"""Missions: the built-in profiles against seed 002 Table 2, the reference generator, the YAML errors."""
+import math
+
+import numpy as np
+import pytest
+import yaml
+
+from raps_controller.mission import (KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase,
+                                     builtin_names, load_mission, mission_from_mapping,
+                                     resolve_mission, speed_reference_mps, traction_profile_s)
+
+ACCEL, DECEL = 0.27, 0.5
+
+
+def test_builtin_missions_are_shipped():
+    assert {"work_cycle_40min", "shift_2h"} <= set(builtin_names())
+
+
+def test_shift_2h_has_the_counts_and_durations_of_table_2():
+    m = resolve_mission("shift_2h")
+    assert (m.count(KIND_TRACTION), m.count(KIND_EQUIPMENT), m.count(KIND_WORK_STOP)) == (30, 60, 25)
+    equipment = sum(p.duration_s for p in m.phases if p.kind == KIND_EQUIPMENT)
+    work = sum(p.duration_s for p in m.phases if p.kind == KIND_WORK_STOP)
+    assert equipment == pytest.approx(40 * 60) and work == pytest.approx(50 * 60)
+    traction = sum(traction_profile_s(p, ACCEL, DECEL)[2] for p in m.phases if p.kind == KIND_TRACTION)
+    # 30 runs of 60 s each, start and stop included (30 min of Table 2), to the 0.1 m of the distance
+    assert traction == pytest.approx(30 * 60, abs=30 * 0.1 / 2.5)
+
+
+def test_work_cycle_is_one_third_of_the_shift():
+    m = resolve_mission("work_cycle_40min")
+    assert (m.count(KIND_TRACTION), m.count(KIND_EQUIPMENT), m.count(KIND_WORK_STOP)) == (10, 20, 8)
+    assert m.timed_duration_s() == pytest.approx((40 + 50) * 60 / 3)
+    total = m.timed_duration_s() + sum(traction_profile_s(p, ACCEL, DECEL)[2]
+                                       for p in m.phases if p.kind == KIND_TRACTION)
+    assert total == pytest.approx(40 * 60, abs=1.0)
+
+
+def test_interleaving_starts_with_a_run_and_spreads_the_work_stops():
+    kinds = [p.kind for p in resolve_mission("shift_2h").phases]
+    assert kinds[:4] == [KIND_TRACTION, KIND_EQUIPMENT, KIND_WORK_STOP, KIND_EQUIPMENT]
+    runs = [i for i, k in enumerate(kinds) if k == KIND_TRACTION]
+    with_stop = [KIND_WORK_STOP in kinds[i:j] for i, j in zip(runs, runs[1:] + [len(kinds)])]
+    assert [n for n, s in enumerate(with_stop) if not s] == [5, 11, 17, 23, 29]
+
+
+@pytest.mark.parametrize("speed, distance", [(2.5, 132.2), (2.5, 5.0), (1.0, 40.0)])
+def test_reference_covers_the_distance_and_stops(speed, distance):
+    phase = Phase(KIND_TRACTION, "run", speed_mps=speed, distance_m=distance)
+    profile = traction_profile_s(phase, ACCEL, DECEL)
+    t = np.linspace(0.0, profile[2], 200001)
+    v = np.array([speed_reference_mps(x, profile, ACCEL, DECEL) for x in t])
+    np.testing.assert_allclose(np.trapezoid(v, t), distance, rtol=1e-6)
+    assert v.max() <= speed + 1e-12
+    assert speed_reference_mps(profile[2] + 1.0, profile, ACCEL, DECEL) == 0.0
+    assert np.all(np.abs(np.diff(v) / np.diff(t)) <= DECEL + 1e-6)
+
+
+def test_short_run_is_a_triangle():
+    phase = Phase(KIND_TRACTION, "short", speed_mps=2.5, distance_m=5.0)
+    t_accel, t_cruise, _, v_peak = traction_profile_s(phase, ACCEL, DECEL)
+    assert t_accel == pytest.approx(t_cruise)
+    assert v_peak == pytest.approx(math.sqrt(2 * 5.0 * ACCEL * DECEL / (ACCEL + DECEL)))
+
+
+def test_yaml_round_trip_with_repeat(tmp_path):
+    path = tmp_path / "m.yaml"
+    path.write_text(yaml.safe_dump({"mission": {"name": "x", "gradient_permille": -10, "phases": [
+        {"repeat": 3, "phases": [{"kind": "traction", "speed_mps": 1.5, "distance_m": 20},
+                                 {"kind": "work_stop", "duration_s": 5, "equipment_power_w": 0}]}]}}))
+    m = load_mission(path)
+    assert len(m.phases) == 6 and m.gradient_permille == -10.0
+    assert m.phases[1].equipment_power_w == 0.0
+    assert resolve_mission(str(path)) == m
+
+
+@pytest.mark.parametrize("phase, match", [
+    ({"kind": "traction", "speed_mps": 2.5}, r"phase 0: missing field\(s\) distance_m"),
+    ({"kind": "traction", "name": "go", "speed_mps": 2.5, "distance_m": 10, "duration_s": 3},
+     r"phase 0 \('go'\): unknown field\(s\) duration_s"),
+    ({"kind": "fly", "duration_s": 3}, r"kind = 'fly' is not one of"),
+    ({"kind": "equipment", "name": "lift", "duration_s": -1}, r"'lift'.*duration_s = -1.0 is outside"),
+    ({"kind": "traction", "speed_mps": "fast", "distance_m": 1}, r"speed_mps = 'fast' must be a number"),
+    ({"kind": "work_stop", "duration_s": 1, "equipment_power_w": -5}, r"equipment_power_w = -5.0"),
+])
+def test_yaml_errors_name_the_phase_and_field(phase, match):
+    with pytest.raises(ValueError, match=match):
+        mission_from_mapping({"mission": {"name": "bad", "phases": [phase]}})
+
+
+@pytest.mark.parametrize("document, match", [
+    ({"name": "x"}, r"expected a top-level 'mission:'"),
+    ({"mission": {"phases": []}}, r"mission.name is required"),
+    ({"mission": {"name": "x", "phases": []}}, r"has no phases"),
+    ({"mission": {"name": "x", "phases": [{"repeat": 0, "phases": []}]}}, r"repeat = 0 must be"),
+    ({"mission": {"name": "x", "speed": 1, "phases": []}}, r"unknown mission field\(s\) speed"),
+])
+def test_yaml_document_errors(document, match):
+    with pytest.raises(ValueError, match=match):
+        mission_from_mapping(document)
+
+
+def test_unknown_mission_name_lists_the_builtins():
+    with pytest.raises(ValueError, match=r"unknown mission 'nope'.*shift_2h"):
+        resolve_mission("nope")
+
+
+def test_gradient_override_keeps_the_phases():
+    m = resolve_mission("work_cycle_40min")
+    steep = m.with_gradient(35.0)
+    assert steep.phases == m.phases and steep.gradient_permille == 35.0
+    with pytest.raises(ValueError, match="gradient_permille"):
+        Mission("x", m.phases, 150.0)

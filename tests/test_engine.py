@@ -1,0 +1,124 @@
+"""In-process engine: Jacobi lockstep wiring, end of run, CLI output, determinism, step-size convergence."""
+import argparse
+import json
+
+import numpy as np
+import pytest
+
+from raps_controller.mission import KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase
+from raps_plant import signals
+from raps_tools import engine
+
+SHORT = Mission("short", (Phase(KIND_TRACTION, "run", speed_mps=2.5, distance_m=30.0),
+                          Phase(KIND_EQUIPMENT, "lift", duration_s=5.0),
+                          Phase(KIND_WORK_STOP, "work", duration_s=3.0)), 10.0)
+
+
+@pytest.fixture(scope="module")
+def config():
+    return engine.load_config()
+
+
+@pytest.fixture(scope="module")
+def short_run(config):
+    return engine.run(SHORT, step_s=0.1, config=config)
+
+
+def test_series_has_every_signal_field(short_run):
+    series, _ = short_run
+    n = len(series["time_s"])
+    for name, cls in engine.SIGNALS.items():
+        for field in cls.__dataclass_fields__:
+            assert len(series[f"{name}.{field}"]) == n, f"{name}.{field}"
+    np.testing.assert_allclose(np.diff(series["time_s"]), 0.1, rtol=1e-9)
+
+
+def test_run_ends_at_the_first_finished_step(short_run):
+    series, _ = short_run
+    finished = series["mission_phase.finished"]
+    assert finished[-1] == 1.0 and not finished[:-1].any()
+    assert series["mission_phase.kind"][-1] == signals.MissionPhase.KIND_DONE
+
+
+def test_jacobi_pairing_pack_serves_the_previous_samples(short_run):
+    s, _ = short_run
+    demand_prev = (s["drive_state.dc_power_w"][:-1] + s["power_flow.aux_power_w"][:-1]
+                   + s["power_flow.equipment_power_w"][:-1] - s["power_flow.genset_power_w"][:-1])
+    np.testing.assert_allclose(s["pack.bus_demand_w"][1:], demand_prev, rtol=1e-12, atol=1e-9)
+    # the drive at k used the command of k-1 and the speed of k-1
+    drive = engine.Components(engine.load_config(), SHORT).drive
+    omega_prev = [drive.motor_speed_radps(v) for v in s["odometry.speed_mps"][:-1]]
+    np.testing.assert_allclose(s["drive_state.motor_speed_radps"][1:], omega_prev, rtol=1e-12, atol=1e-12)
+
+
+def test_short_mission_covers_its_distance_and_the_timed_phases(short_run):
+    s, k = short_run
+    assert s["odometry.position_m"][-1] == pytest.approx(30.0, abs=0.5)
+    kind = s["mission_phase.kind"]
+    assert np.sum(kind == signals.MissionPhase.KIND_EQUIPMENT) == 50
+    assert np.sum(kind == signals.MissionPhase.KIND_WORK_STOP) == 30
+    assert abs(k["energy_balance_error_kwh"]) <= 1e-3 * k["energy_throughput_kwh"]
+
+
+def test_runs_are_deterministic(config, short_run):
+    again, _ = engine.run(SHORT, step_s=0.1, config=config)
+    for key, values in short_run[0].items():
+        if values.dtype == object:
+            assert list(values) == list(again[key])
+        else:
+            np.testing.assert_array_equal(values, again[key], err_msg=key)
+
+
+def test_gradient_override_reaches_the_vehicle(config):
+    series, _ = engine.run(SHORT, gradient_permille=-35.0, step_s=0.2, config=config)
+    assert np.all(series["odometry.gradient_permille"] == -35.0)
+    assert np.all(series["mission_phase.gradient_permille"] == -35.0)
+
+
+def test_main_prints_json_last(tmp_path, capsys):
+    path = tmp_path / "m.yaml"
+    path.write_text("mission:\n  name: tiny\n  phases:\n"
+                    "    - {kind: traction, speed_mps: 2.0, distance_m: 10.0}\n"
+                    "    - {kind: work_stop, duration_s: 2.0}\n")
+    args = argparse.Namespace(mission=str(path), gradient_permille=0.0, step_s=0.2, json=True, config=None)
+    assert engine.main(args) == 0
+    out = capsys.readouterr().out.strip().splitlines()
+    kpis = json.loads(out[-1])
+    for key in ("sim_time_s", "wall_time_s", "energy_consumed_kwh", "energy_traction_kwh", "energy_aux_kwh",
+                "energy_regen_kwh", "energy_chopper_kwh", "energy_genset_kwh", "fuel_kg", "co2_kg",
+                "soc_start", "soc_end", "soc_estimated_end", "peak_propulsion_efficiency",
+                "energy_balance_error_kwh"):
+        assert key in kpis
+    assert "energy consumed" in "\n".join(out[:-1])
+
+
+def test_config_errors_name_the_parameter(tmp_path):
+    text = engine.DEFAULT_CONFIG.read_text().replace("aux_power_w: 1908.0", "aux_power_w: -1.0")
+    path = tmp_path / "bad.yaml"
+    path.write_text(text)
+    with pytest.raises(ValueError, match=r"loads.aux_power_w = -1.0 is outside"):
+        engine.load_config(path)
+
+
+def test_work_cycle_consumption_converges_when_halving_the_step(config):
+    """The 40-minute cycle at 0.1 s and 0.05 s: consumption within 0.5 % (two full runs, ~10 s)."""
+    _, coarse = engine.run("work_cycle_40min", step_s=0.1, config=config)
+    _, fine = engine.run("work_cycle_40min", step_s=0.05, config=config)
+    change = abs(fine["energy_consumed_kwh"] - coarse["energy_consumed_kwh"]) / fine["energy_consumed_kwh"]
+    assert change < 5e-3
+    # and the calibration holds: ~3 kWh (seed 002 Fig. 12)
+    assert coarse["energy_consumed_kwh"] == pytest.approx(3.0, rel=0.01)
+
+
+def test_raps_run_inprocess_through_the_cli(tmp_path, capsys):
+    from raps_tools import cli
+    path = tmp_path / "m.yaml"
+    path.write_text("mission:\n  name: tiny\n  gradient_permille: 10\n  phases:\n"
+                    "    - {kind: traction, speed_mps: 2.0, distance_m: 8.0}\n")
+    status = cli.main(["run", "--engine", "inprocess", "--mission", str(path), "--gradient-permille", "-35",
+                       "--step-s", "0.2", "--json"])
+    assert status == 0
+    kpis = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    # at -35 permille gravity alone accelerates faster than the reference (0.34 > 0.27 m/s2): no traction;
+    # at the file's +10 the run would draw ~0.02 kWh
+    assert kpis["energy_traction_kwh"] < 2e-3 and kpis["energy_regen_kwh"] > 0.0

@@ -1,0 +1,122 @@
+"""KPIs on hand-made series: integrals, the Jacobi pairing of the audit, regen attribution, JSON output."""
+import json
+import logging
+import math
+
+import numpy as np
+import pytest
+
+from raps_tools import kpi
+
+DT = 0.5
+
+
+def series(dc, aux, gen=None, chopper=None, fuel=None, speed=None, force=None, mode=None,
+           charge_limit=math.inf, discharge_limit=math.inf):
+    """A consistent run built the way the engine pairs it: pack at k serves the demand of k-1."""
+    dc = np.asarray(dc, float)
+    n = len(dc)
+    aux = np.full(n, aux, float)
+    gen = np.zeros(n) if gen is None else np.asarray(gen, float)
+    demand = np.zeros(n)
+    demand[1:] = dc[:-1] + aux[:-1] - gen[:-1]
+    pack = np.clip(demand, -charge_limit, discharge_limit)
+    rejected = np.maximum(pack - demand, 0.0)
+    unserved = np.maximum(demand - pack, 0.0)
+    chop = rejected.copy() if chopper is None else np.asarray(chopper, float)
+    out = np.cumsum(np.maximum(pack, 0.0)) * DT
+    inn = np.cumsum(np.maximum(-pack, 0.0)) * DT
+    out -= out[0]
+    inn -= inn[0]
+    soc = np.linspace(0.9, 0.89, n)
+    return {
+        "time_s": np.arange(n) * DT,
+        "drive_state.dc_power_w": dc,
+        "drive_state.tractive_force_n": np.zeros(n) if force is None else np.asarray(force, float),
+        "drive_state.mode": np.where(dc > 0, 1.0, np.where(dc < 0, 2.0, 0.0)) if mode is None else np.asarray(mode, float),
+        "odometry.speed_mps": np.zeros(n) if speed is None else np.asarray(speed, float),
+        "power_flow.aux_power_w": aux * 0.25,
+        "power_flow.equipment_power_w": aux * 0.75,
+        "power_flow.genset_power_w": gen,
+        "power_flow.genset_fuel_rate_kgps": np.zeros(n) if fuel is None else np.asarray(fuel, float),
+        "pack.power_w": pack, "pack.bus_demand_w": demand, "pack.rejected_power_w": rejected,
+        "pack.unserved_power_w": unserved, "pack.energy_out_j": out, "pack.energy_in_j": inn,
+        "pack.soc": soc, "pack.soc_estimated": soc + 0.01,
+        "chopper.power_w": chop,
+    }
+
+
+def test_integrals_use_samples_one_to_n():
+    s = series(dc=[7.2e6, 3.6e6, -3.6e6, 0.0], aux=0.0)
+    k = kpi.compute(s, DT)
+    # sample 0 (7.2 MW) is before the first interval and does not count
+    assert k["energy_traction_kwh"] == pytest.approx(3.6e6 * DT / 3.6e6)
+    assert k["energy_regen_generated_kwh"] == pytest.approx(0.5)
+    assert k["sim_time_s"] == pytest.approx(1.5)
+
+
+def test_consumed_is_net_pack_energy_and_balance_closes():
+    s = series(dc=[0, 20e3, 20e3, -30e3, -30e3, 0, 0], aux=4e3)
+    k = kpi.compute(s, DT)
+    expected = np.sum(s["pack.power_w"][1:]) * DT / 3.6e6
+    assert k["energy_consumed_kwh"] == pytest.approx(expected)
+    assert k["energy_aux_kwh"] == pytest.approx(4e3 * 6 * DT / 3.6e6)
+    assert abs(k["energy_balance_error_kwh"]) < 1e-12
+
+
+def test_regen_is_what_the_pack_accepted_of_the_returned_power_of_the_previous_sample():
+    # -30 kW returned at samples 3 and 4 with 4 kW of loads: the pack takes 26 kW at samples 4 and 5
+    # (one sample later), of which 10 kW fits its charge limit; the rest goes to the chopper.
+    s = series(dc=[0, 0, 0, -30e3, -30e3, 0, 0], aux=4e3, charge_limit=10e3)
+    k = kpi.compute(s, DT)
+    assert k["energy_regen_kwh"] == pytest.approx(2 * 10e3 * DT / 3.6e6)
+    assert k["energy_chopper_kwh"] == pytest.approx(2 * 16e3 * DT / 3.6e6)
+    assert abs(k["energy_balance_error_kwh"]) < 1e-12
+
+
+def test_genset_charging_is_not_counted_as_regen():
+    s = series(dc=[0, -5e3, 0, 0], aux=1e3, gen=[0, 10e3, 10e3, 0])
+    k = kpi.compute(s, DT)
+    # sample 2: pack charged by 5 + 10 - 1 = 14 kW, of which 5 kW regen; sample 3: 9 kW genset only
+    assert k["energy_regen_kwh"] == pytest.approx(5e3 * DT / 3.6e6)
+    assert k["energy_genset_kwh"] == pytest.approx(20e3 * DT / 3.6e6)
+
+
+def test_a_misplaced_sample_breaks_the_balance_and_warns(caplog):
+    s = series(dc=[0, 20e3, 20e3, -30e3, 0, 0], aux=2e3)
+    s["chopper.power_w"] = s["chopper.power_w"] + np.array([0, 0, 0, 0, 5e3, 0])  # from nowhere
+    with caplog.at_level(logging.WARNING, logger="raps.kpi"):
+        k = kpi.compute(s, DT)
+    assert k["energy_balance_error_kwh"] == pytest.approx(-5e3 * DT / 3.6e6)
+    assert "energy balance error" in caplog.text
+
+
+def test_peak_propulsion_efficiency_is_wheel_over_battery_at_steady_speed():
+    dc = [0, 10e3, 10e3, 10e3, 500.0, 10e3]
+    speed = [2.5, 2.5, 2.5, 2.6, 2.6, 2.6]
+    force = [0, 3000, 3400, 3400, 100, 3500]
+    k = kpi.compute(series(dc=dc, aux=0.0, speed=speed, force=force), DT)
+    # sample 2: 3400 N * 2.5 m/s / 10 kW = 0.85; sample 3 accelerates, sample 4 is below the floor;
+    # sample 5: 3500 * 2.6 / 10e3 = 0.91
+    assert k["peak_propulsion_efficiency"] == pytest.approx(0.91)
+
+
+def test_no_qualifying_sample_gives_nan_and_json_null(capsys):
+    k = kpi.compute(series(dc=[0, 0, 0], aux=1e3), DT)
+    assert math.isnan(k["peak_propulsion_efficiency"])
+    k["wall_time_s"] = 0.01
+    kpi.print_summary(k, as_json=True)
+    last = capsys.readouterr().out.strip().splitlines()[-1]
+    parsed = json.loads(last)
+    assert parsed["peak_propulsion_efficiency"] is None
+    assert set(kpi.KPI_KEYS) <= set(parsed)
+
+
+def test_co2_from_fuel():
+    k = kpi.compute(series(dc=[0, 0, 0], aux=0.0, fuel=[1.0, 1e-3, 1e-3]), DT, co2_kg_per_kg_fuel=3.0)
+    assert k["fuel_kg"] == pytest.approx(1e-3) and k["co2_kg"] == pytest.approx(3e-3)
+
+
+def test_too_short_a_run_is_an_error():
+    with pytest.raises(ValueError, match="at least 2 samples"):
+        kpi.compute(series(dc=[0.0], aux=0.0), DT)
