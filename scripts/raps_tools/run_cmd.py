@@ -49,8 +49,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--mission', default=DEFAULT_MISSION, metavar='NAME|FILE',
                         help='a mission of raps_controller/config/missions by name, or a mission '
                              'YAML file (default: %(default)s)')
-    parser.add_argument('--gradient-permille', type=_finite_float, default=0.0, metavar='X',
-                        help='track gradient in per mille, positive uphill (default: %(default)s)')
+    parser.add_argument('--gradient-permille', type=_finite_float, default=None, metavar='X',
+                        help='track gradient in per mille, positive uphill (default: the '
+                             "mission's own, 0 for the built-in missions)")
     parser.add_argument('--step-s', type=_positive_float, default=0.1, metavar='DT',
                         help='simulation step in seconds (default: %(default)s)')
     parser.add_argument('--out', metavar='DIR', default=None,
