@@ -113,9 +113,9 @@ def test_regenerated_energy_never_exceeds_the_mechanical_energy_released(case):
     check_regen_bound(*simulate(case))
 
 
-@pytest.mark.xfail(strict=True, reason="plant mismatch: the drive prices its power at the speed of t_{k-1} "
-                   "but its force acts over (t_k, t_{k+1}], 1.5 steps later; braking at 0.5 s steps the "
-                   "drive returns more energy than the vehicle releases (reported to the plant owner)")
+# Once failed (strict xfail): the drive priced its power at the speed of t_{k-1} while its force acted
+# over (t_k, t_{k+1}]. The drive now books the work its force did over the interval the vehicle applied it
+# (traction_drive.py, energy account), so the bound holds at any step.
 def test_regen_bound_at_half_second_steps():
     check_regen_bound(*simulate(Case(speed_mps=1.0, distance_m=5.0, gradient_permille=0.0, dt_s=0.5,
                                      initial_soc=0.5, lift_s=1.0)))

@@ -88,6 +88,10 @@
       inverter_full_torque_max_voltage_v: 720.0
       # seed 002 Table 3 (torque falls linearly to zero from 720 V to 780 V: assumed shape)
       inverter_max_voltage_v: 780.0
+      # derived: vehicle adhesion_coeff * adhesive_weight_share * mass_kg * gravity_mps2
+      # = 0.18 * 1.0 * 21977.6 * 9.81 = 38 808.05 N (seed 002 §4.1: 38 808 N), rounded down so the
+      # vehicle never caps the force the drive accounts for; change it with the vehicle section
+      adhesion_force_limit_n: 38808.0
     # --- chopper (owner: plant models) ---
     chopper:
       # seed 002 Table 5 (the resistor implemented). Note: eq. 25 gives 728 V / 82.417 A = 8.83 ohm for

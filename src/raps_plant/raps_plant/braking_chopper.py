@@ -69,6 +69,8 @@ class BrakingChopper:
 
     def __init__(self, params: ChopperParams) -> None:
         self.params = params
+        self._decay_dt_s = math.nan
+        self._decay_values = (1.0, 1.0)
 
     def current_limit_a(self, state: ChopperModelState) -> float:
         """Peak current while the filtered current is within the nominal rating, else nominal."""
@@ -106,24 +108,39 @@ class BrakingChopper:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         p = self.params
         voltage = pack.voltage_v
-        rejected = self.rejected_power_w(drive_state, power_flow, pack)
-        requested = rejected if self.switched_on(power_flow, pack) else 0.0
-        full_duty = voltage * voltage / p.resistance_ohm if voltage > 0.0 else 0.0
-        power = min(requested, self.max_power_w(voltage, self.current_limit_a(state)))
-        duty = power / full_duty if full_duty > 0.0 else 0.0
-        current = power / voltage if power > 0.0 else 0.0
+        # rejected_power_w() and switched_on(), inlined: this runs every step.
+        rejected = max(0.0, -signals.bus_demand_w(drive_state, power_flow) - pack.charge_power_limit_w)
+        enabled = power_flow.chopper_enabled or voltage > p.threshold_voltage_v
+        requested = rejected if enabled else 0.0
+        if requested > 0.0 and 0.0 < voltage <= p.max_voltage_v:
+            full_duty = voltage * voltage / p.resistance_ohm
+            limit_a = p.peak_current_a if state.filtered_current_a <= p.nominal_current_a else p.nominal_current_a
+            power = min(requested, full_duty, voltage * limit_a)
+            duty = power / full_duty if full_duty > 0.0 else 0.0   # V² can underflow
+            current = power / voltage if power > 0.0 else 0.0
+        else:
+            power = duty = current = 0.0
 
         # Exact first-order responses over the step with the power held (zero-order hold).
-        tau_th = p.thermal_capacity_jpk * p.thermal_resistance_kpw
+        thermal_decay, rating_decay = self._decays(dt_s)
         theta_inf = p.ambient_temperature_k + power * p.thermal_resistance_kpw
-        temperature = theta_inf + (state.resistor_temperature_k - theta_inf) * math.exp(-dt_s / tau_th)
-        decay = math.exp(-dt_s / p.peak_time_constant_s)
-        filtered = current + (state.filtered_current_a - current) * decay
+        temperature = theta_inf + (state.resistor_temperature_k - theta_inf) * thermal_decay
+        filtered = current + (state.filtered_current_a - current) * rating_decay
 
+        energy = state.energy_j + power * dt_s
         new_state = ChopperModelState(resistor_temperature_k=temperature, filtered_current_a=filtered,
-                                      energy_j=state.energy_j + power * dt_s)
+                                      energy_j=energy)
         return new_state, signals.ChopperState(
-            enabled=self.switched_on(power_flow, pack), active=power > 0.0, bus_voltage_v=voltage,
+            enabled=enabled, active=power > 0.0, bus_voltage_v=voltage,
             power_w=power, current_a=current, duty=duty, requested_power_w=requested,
-            overflow_power_w=max(rejected - power, 0.0), resistor_temperature_k=temperature,
-            energy_j=new_state.energy_j)
+            overflow_power_w=rejected - power, resistor_temperature_k=temperature,
+            energy_j=energy)
+
+    def _decays(self, dt_s: float) -> tuple[float, float]:
+        """exp(−dt/τ) of the thermal and the rating filter; cached per step size (a run uses one)."""
+        if dt_s != self._decay_dt_s:
+            p = self.params
+            self._decay_values = (math.exp(-dt_s / (p.thermal_capacity_jpk * p.thermal_resistance_kpw)),
+                                  math.exp(-dt_s / p.peak_time_constant_s))
+            self._decay_dt_s = dt_s
+        return self._decay_values

@@ -19,6 +19,25 @@ vehicle. At zero torque the inverter is gated off: no losses are drawn from the 
 (the sense of seed 002 eq. 26), in the direction of the power flow; NaN when idle.
 ``efficiency(T, ω)`` is η_EM·η_inv between shaft and bus (eq. 19).
 The drive does not apply the pack's discharge limit: the supervisor commands within it.
+It caps its force at the adhesion limit μ·share·M·g·cos θ (``adhesion_force_limit_n``, the vehicle's
+figure), so the vehicle never has to cap it.
+
+Timing (docs/DESIGN.md, Jacobi lockstep). The DriveState stamped t_k carries two things:
+  * the command for the coming interval (t_k, t_{k+1}], over which the vehicle applies it:
+    ``torque_nm``, ``torque_limit_nm``, ``tractive_force_n``, ``friction_brake_force_n``, from the
+    DriveCommand and Odometry stamped t_{k-1}; ``motor_speed_radps`` is ω(v_{k-1}), the speed the
+    envelope and the power limits were evaluated at;
+  * the energy account of the interval (t_{k-2}, t_{k-1}], the latest the drive has seen end: the
+    vehicle applied over it the force F_{k-2} published at t_{k-2} and moved Δx = x_{k-1} − x_{k-2}
+    (Odometry(t_{k-1}) and the position the drive kept from Odometry(t_{k-2})). Its work at the wheel
+    is W = F_{k-2}·Δx (F_{k-2}·max(Δx, 0) for the electric brake, which acts against forward motion
+    only, vehicle_dynamics.py), the mean speed v̄ = Δx/dt sets the motor speed of the loss maps, and
+    P_DC = W/(dt·η_t) + L_EM(T_{k-2}, ω̄) + L_inv motoring, W·η_t/dt + L_EM + L_inv generating.
+    ``shaft_power_w``, ``dc_power_w``, the three losses, ``efficiency`` and ``mode`` refer to it.
+So Σ dc_power_w·dt is the vehicle's tractive work plus the gearbox, motor and inverter losses by
+construction, at any step: the electric account lags the command by two steps and no energy is
+priced at a speed the force was not applied at. The first two outputs account for no interval (idle).
+The power limits are evaluated at ω(v_{k-1}); the interval's actual power differs by the speed change.
 """
 from __future__ import annotations
 
@@ -74,8 +93,15 @@ class DriveParams:
     inverter_full_torque_min_voltage_v: float = param(250.0, lo=0.0, doc="full torque from [V] (Table 3)")
     inverter_full_torque_max_voltage_v: float = param(720.0, lo=0.0, doc="full torque up to [V] (Table 3)")
     inverter_max_voltage_v: float = param(780.0, lo=0.0, doc="maximum DC voltage [V] (Table 3)")
+    adhesion_force_limit_n: float = param(
+        38808.0, lo=0.0, lo_open=True,
+        doc="largest wheel force on the level [N]: the vehicle's mu·share·M·g = 0.18·1.0·21977.6·9.81 = "
+            "38 808.05 N (seed 002 §4.1), rounded down so that the vehicle never caps the drive's force")
 
     base_speed_radps: float = field(init=False, repr=False)
+    radps_per_mps: float = field(init=False, repr=False)             # tau / r (eq. 17)
+    motoring_force_per_nm: float = field(init=False, repr=False)     # tau·eta_t / r
+    generating_force_per_nm: float = field(init=False, repr=False)   # tau / (eta_t·r)
     motor_losses: MotorLossModel = field(init=False, repr=False)
     inverter_losses: ConverterLossModel = field(init=False, repr=False)
 
@@ -102,6 +128,11 @@ class DriveParams:
             raise ValueError(f"base speed motor_peak_power_w / motor_max_torque_nm = {base:g} rad/s "
                              f"must be below drive.motor_max_speed_radps = {self.motor_max_speed_radps}")
         object.__setattr__(self, "base_speed_radps", base)
+        object.__setattr__(self, "radps_per_mps", self.gear_ratio / self.wheel_radius_m)
+        object.__setattr__(self, "motoring_force_per_nm",
+                           self.gear_ratio * self.gearbox_efficiency / self.wheel_radius_m)
+        object.__setattr__(self, "generating_force_per_nm",
+                           self.gear_ratio / (self.gearbox_efficiency * self.wheel_radius_m))
         object.__setattr__(self, "motor_losses", MotorLossModel.calibrated(
             torque_nm=self.motor_calibration_torque_nm, speed_radps=self.motor_calibration_speed_radps,
             efficiency=self.motor_calibration_efficiency, copper_share=self.motor_copper_loss_share,
@@ -115,9 +146,21 @@ class DriveParams:
 
 @dataclass(frozen=True)
 class DriveModelState:
-    """Caller-owned state: the low-pass filtered inverter load that selects peak or continuous rating."""
+    """Caller-owned state: the inverter load filter and what the energy account needs (see module doc).
+
+    At the start of step k: ``acting_*`` were published at t_{k-1} (the vehicle applies them over
+    (t_{k-1}, t_k]), ``settling_*`` at t_{k-2} (applied over (t_{k-2}, t_{k-1}], accounted now);
+    ``start_position_m`` and ``start_adhesion_n`` are the odometry position at t_{k-2} (NaN before the
+    first step) and the vehicle's adhesion cap there, the one it applied the settling force under.
+    """
 
     inverter_load_w: float = 0.0
+    acting_torque_nm: float = 0.0
+    acting_force_n: float = 0.0
+    settling_torque_nm: float = 0.0
+    settling_force_n: float = 0.0
+    start_position_m: float = math.nan
+    start_adhesion_n: float = math.inf
 
 
 @dataclass(frozen=True)
@@ -213,20 +256,26 @@ class TractionDrive:
     def step(self, state: DriveModelState, *, drive_command: signals.DriveCommand,
              odometry: signals.Odometry, pack: signals.PackState,
              dt_s: float) -> tuple[DriveModelState, signals.DriveState]:
-        """Deliver the requested torque within envelope, voltage and power limits (inputs at t_{k-1})."""
+        """Account the interval just ended and command the next (inputs stamped t_{k-1}, module doc)."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         p = self.params
-        omega = self.motor_speed_radps(odometry.speed_mps)
+        account = self._interval_account(state, odometry.position_m, dt_s)
+        dc_w = account[3]
+
+        omega = odometry.speed_mps * p.radps_per_mps
         request = drive_command.torque_request_nm
         power_limit = (p.inverter_peak_power_w if state.inverter_load_w <= p.inverter_continuous_power_w
                        else p.inverter_continuous_power_w)
         envelope = self.envelope_torque_nm(omega) * self.voltage_factor(pack.voltage_v)
+        slope = odometry.gradient_permille * 1e-3
+        adhesion = p.adhesion_force_limit_n / math.sqrt(1.0 + slope * slope)   # cos(atan(slope))
         moving = abs(omega) > STANDSTILL_SPEED_RADPS
         generating = moving and request * omega < 0.0
         braking_request = request < 0.0
 
         if generating:
+            envelope = min(envelope, adhesion / p.generating_force_per_nm)
             limit = self._generating_limit(envelope, omega,
                                            min(drive_command.regen_power_limit_w, power_limit))
             torque = math.copysign(min(abs(request), limit), request)
@@ -235,30 +284,94 @@ class TractionDrive:
             limit = 0.0
             torque = 0.0
         else:
+            # Creeping back below the standstill speed, a forward torque already generates.
+            per_nm = p.generating_force_per_nm if omega < 0.0 else p.motoring_force_per_nm
+            envelope = min(envelope, adhesion / per_nm)
             limit = self._motoring_limit(envelope, omega, power_limit)
             torque = min(request, limit)
 
+        # The gearbox ratio in the direction the power will flow (wheel -> motor when T·ω < 0).
+        if torque * omega < 0.0:
+            force = torque * p.generating_force_per_nm
+        else:
+            force = torque * p.motoring_force_per_nm
         if braking_request:
-            requested_brake = abs(request) * p.gear_ratio / (p.gearbox_efficiency * p.wheel_radius_m)
-            electric_brake = abs(torque) * p.gear_ratio / (p.gearbox_efficiency * p.wheel_radius_m)
-            friction = max(requested_brake - electric_brake, 0.0)
+            friction = max((abs(request) - abs(torque)) * p.generating_force_per_nm, 0.0)
         else:
             friction = 0.0
 
-        split = self.power_split(torque, omega)
-        output = self._drive_state(torque, limit, omega, friction, split)
+        mode, shaft_w, wheel_w, _, motor_loss_w, inverter_loss_w = account
         alpha = dt_s / (p.inverter_thermal_time_constant_s + dt_s)
         new_state = DriveModelState(
-            inverter_load_w=state.inverter_load_w + alpha * (abs(split.dc_w) - state.inverter_load_w))
+            inverter_load_w=state.inverter_load_w + alpha * (abs(dc_w) - state.inverter_load_w),
+            acting_torque_nm=torque, acting_force_n=force,
+            settling_torque_nm=state.acting_torque_nm, settling_force_n=state.acting_force_n,
+            start_position_m=odometry.position_m, start_adhesion_n=adhesion)
+        output = signals.DriveState(
+            mode=mode, torque_nm=torque, torque_limit_nm=limit, motor_speed_radps=omega,
+            tractive_force_n=force, friction_brake_force_n=friction, shaft_power_w=shaft_w,
+            dc_power_w=dc_w, motor_loss_w=motor_loss_w, inverter_loss_w=inverter_loss_w,
+            gearbox_loss_w=shaft_w - wheel_w,
+            efficiency=math.nan if mode == signals.DriveState.MODE_IDLE else _ratio(wheel_w, dc_w))
         return new_state, output
 
     # -- internals -------------------------------------------------------------------------------
 
+    def _interval_account(self, state: DriveModelState, position_m: float,
+                          dt_s: float) -> tuple[int, float, float, float, float, float]:
+        """(mode, shaft, wheel, DC, motor loss, inverter loss) [W] of the interval ending at t_{k-1}."""
+        torque = state.settling_torque_nm
+        if torque == 0.0 or math.isnan(state.start_position_m):
+            return signals.DriveState.MODE_IDLE, 0.0, 0.0, 0.0, 0.0, 0.0
+        p = self.params
+        dx = position_m - state.start_position_m
+        published = state.settling_force_n
+        # The force the vehicle applied: its own adhesion cap, at the position the interval started.
+        force = min(max(published, -state.start_adhesion_n), state.start_adhesion_n)
+        if force != published:
+            torque *= force / published
+        # The electric brake works against forward motion only (vehicle_dynamics.py).
+        wheel_w = force * (dx if force > 0.0 or dx > 0.0 else 0.0) / dt_s
+        if wheel_w > 0.0:
+            shaft_w = wheel_w / p.gearbox_efficiency
+        else:
+            shaft_w = wheel_w * p.gearbox_efficiency
+        if shaft_w > 0.0 or (shaft_w == 0.0 and torque > 0.0):
+            mode = signals.DriveState.MODE_MOTORING
+        else:
+            mode = signals.DriveState.MODE_GENERATING
+        motor_loss_w = p.motor_losses.loss_w(torque, dx / dt_s * p.radps_per_mps)
+        # The inverter's throughput is its AC (motor) side in both directions.
+        inverter_loss_w = p.inverter_losses.loss_w(shaft_w + motor_loss_w)
+        return mode, shaft_w, wheel_w, shaft_w + motor_loss_w + inverter_loss_w, motor_loss_w, inverter_loss_w
+
     def _motoring_limit(self, envelope_nm: float, omega: float, power_limit_w: float) -> float:
-        """Largest motoring torque within the envelope whose DC power is <= the limit (monotonic)."""
-        if envelope_nm <= 0.0 or self.dc_power_w(envelope_nm, omega) <= power_limit_w:
-            return max(envelope_nm, 0.0)
-        return _bisect(lambda t: self.dc_power_w(t, omega) <= power_limit_w, 0.0, envelope_nm)
+        """Largest motoring torque within the envelope whose DC power is <= the limit.
+
+        For ω >= 0 in closed form: the AC power a = T·ω + k_cu·T² + L_EM(0, ω) and the DC power
+        a + L_inv(a) both rise with T, so DC = P is solved for a, then for T (roots in the
+        cancellation-free form 2c / (b + sqrt(b² + 4·a·c))).
+        """
+        if envelope_nm <= 0.0:
+            return 0.0
+        if omega < 0.0:
+            # Pushing forward while rolling back: no monotonic closed form; rare and slow anyway.
+            if self.dc_power_w(envelope_nm, omega) <= power_limit_w:
+                return envelope_nm
+            return _bisect(lambda t: self.dc_power_w(t, omega) <= power_limit_w, 0.0, envelope_nm)
+        inv = self.params.inverter_losses
+        motor = self.params.motor_losses
+        head_w = power_limit_w - inv.constant_w
+        if head_w <= 0.0:
+            return 0.0
+        b = 1.0 + inv.linear
+        ac_w = 2.0 * head_w / (b + math.sqrt(b * b + 4.0 * inv.quadratic_per_w * head_w))
+        torque_part_w = ac_w - motor.loss_w(0.0, omega)
+        if torque_part_w <= 0.0:
+            return 0.0
+        k = motor.copper_w_per_nm2
+        torque = 2.0 * torque_part_w / (omega + math.sqrt(omega * omega + 4.0 * k * torque_part_w))
+        return min(torque, envelope_nm)
 
     def _generating_limit(self, envelope_nm: float, omega: float, returned_limit_w: float) -> float:
         """Largest braking torque magnitude whose returned DC power is <= the limit; 0 if regen is off."""
@@ -272,30 +385,6 @@ class TractionDrive:
         if returned_ok(envelope_nm):
             return envelope_nm
         return _bisect(returned_ok, 0.0, envelope_nm)
-
-    def _drive_state(self, torque: float, limit: float, omega: float, friction: float,
-                     split: PowerSplit) -> signals.DriveState:
-        p = self.params
-        if torque == 0.0:
-            mode, force, gearbox_loss, efficiency = signals.DriveState.MODE_IDLE, 0.0, 0.0, math.nan
-        elif split.shaft_w < 0.0:
-            # Power flows wheel -> motor (also for a forward push while creeping backwards).
-            mode = signals.DriveState.MODE_GENERATING
-            force = torque * p.gear_ratio / (p.gearbox_efficiency * p.wheel_radius_m)
-            gearbox_loss = abs(split.shaft_w) * (1.0 / p.gearbox_efficiency - 1.0)
-            wheel = split.shaft_w - gearbox_loss
-            efficiency = _ratio(wheel, split.dc_w)
-        else:
-            mode = signals.DriveState.MODE_MOTORING
-            force = torque * p.gear_ratio * p.gearbox_efficiency / p.wheel_radius_m
-            gearbox_loss = abs(split.shaft_w) * (1.0 - p.gearbox_efficiency)
-            wheel = split.shaft_w - gearbox_loss
-            efficiency = _ratio(wheel, split.dc_w)
-        return signals.DriveState(
-            mode=mode, torque_nm=torque, torque_limit_nm=limit, motor_speed_radps=omega,
-            tractive_force_n=force, friction_brake_force_n=friction, shaft_power_w=split.shaft_w,
-            dc_power_w=split.dc_w, motor_loss_w=split.motor_loss_w,
-            inverter_loss_w=split.inverter_loss_w, gearbox_loss_w=gearbox_loss, efficiency=efficiency)
 
 
 def _ratio(wheel_side_w: float, bus_side_w: float) -> float:

@@ -18,11 +18,18 @@ Forces are split in two kinds:
 At rest the rolling resistance and the friction brakes hold the vehicle up to their sum (static
 holding), so a braked vehicle stands on a grade; gravity rolls it back only when the active forces
 exceed that holding limit (e.g. released brakes on a grade).
+
+The electric brake is a drive torque against forward motion (the drive brakes only while moving
+forward and never motors backwards): it acts while the vehicle moves forward and, at rest, holds it
+against a forward push only; it does nothing while the vehicle rolls back. The vehicle does not
+reverse inside a step: brought to rest inside a step, it restarts within the step only in its former
+direction; a reversal starts from rest at the next step (a delay below one step). So the drive's force
+F does the work F·Δx over a step (F·max(Δx, 0) for the electric brake), which the traction drive
+books from the odometry alone (traction_drive.py, energy account).
 """
 from __future__ import annotations
 
 import bisect
-import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -55,10 +62,18 @@ class VehicleParams:
     gravity_mps2: float = param(9.81, lo=9.7, hi=9.9, doc="gravitational acceleration g [m/s2]")
 
     equivalent_mass_kg: float = field(init=False, repr=False)
+    weight_n: float = field(init=False, repr=False)
+    adhesive_weight_n: float = field(init=False, repr=False)   # mu · share · M · g, on the level
+    aero_coeff_n_per_mps2: float = field(init=False, repr=False)  # ½ rho C_d A
 
     def __post_init__(self) -> None:
         validate(self, "vehicle.")
         object.__setattr__(self, "equivalent_mass_kg", self.mass_kg * self.rotating_mass_factor)
+        object.__setattr__(self, "weight_n", self.mass_kg * self.gravity_mps2)
+        object.__setattr__(self, "adhesive_weight_n",
+                           self.adhesion_coeff * self.adhesive_weight_share * self.mass_kg * self.gravity_mps2)
+        object.__setattr__(self, "aero_coeff_n_per_mps2",
+                           0.5 * self.air_density_kgpm3 * self.drag_coeff * self.frontal_area_m2)
 
 
 @dataclass(frozen=True)
@@ -126,6 +141,10 @@ class VehicleDynamics:
     def __init__(self, vehicle: VehicleParams, track: TrackParams) -> None:
         self.vehicle = vehicle
         self.track = track
+        # (rolling, grade, adhesion) [N] of every gradient the track has: the hot loop needs no trig.
+        gradients = {track.gradient_permille, *track.profile_gradient_permille}
+        self._terms = {g: self._gradient_terms(g) for g in gradients}
+        self._profiled = bool(track.profile_position_m)
 
     # -- helpers used by the drive, the supervisor and the sizing ------------------------------
 
@@ -133,17 +152,18 @@ class VehicleDynamics:
         """Resistance to motion at a speed, as if moving forward (seed 002 eq. 2)."""
         p = self.vehicle
         theta = math.atan(gradient_permille / 1000.0)
-        weight_n = p.mass_kg * p.gravity_mps2
         return Resistance(
-            rolling_n=p.rolling_resistance_coeff * weight_n * math.cos(theta),
-            aero_n=0.5 * p.air_density_kgpm3 * p.drag_coeff * p.frontal_area_m2 * speed_mps * abs(speed_mps),
-            grade_n=weight_n * math.sin(theta))
+            rolling_n=p.rolling_resistance_coeff * p.weight_n * math.cos(theta),
+            aero_n=p.aero_coeff_n_per_mps2 * speed_mps * abs(speed_mps),
+            grade_n=p.weight_n * math.sin(theta))
 
     def adhesion_limit_n(self, gradient_permille: float = 0.0) -> float:
         """Largest force the driven wheels transmit, mu · adhesive weight (seed 002 §4.1)."""
-        p = self.vehicle
-        theta = math.atan(gradient_permille / 1000.0)
-        return p.adhesion_coeff * p.adhesive_weight_share * p.mass_kg * p.gravity_mps2 * math.cos(theta)
+        return self.vehicle.adhesive_weight_n * math.cos(math.atan(gradient_permille / 1000.0))
+
+    def _gradient_terms(self, gradient_permille: float) -> tuple[float, float, float]:
+        res = self.resistance_n(0.0, gradient_permille)
+        return res.rolling_n, res.grade_n, self.adhesion_limit_n(gradient_permille)
 
     # -- component interface -------------------------------------------------------------------
 
@@ -151,83 +171,73 @@ class VehicleDynamics:
         return VehicleState()
 
     def initial_output(self, state: VehicleState) -> signals.Odometry:
-        return self._odometry(state)
+        return signals.Odometry(position_m=state.position_m, speed_mps=state.speed_mps,
+                                gradient_permille=self._gradient_at(state.position_m))
 
     def step(self, state: VehicleState, *, drive_state: signals.DriveState,
              dt_s: float) -> tuple[VehicleState, signals.Odometry]:
         """Advance by dt_s with the drive's forces held over the step (zero-order hold)."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
-        gradient = self.track.gradient_at(state.position_m)
-        adhesion = self.adhesion_limit_n(gradient)
+        x0, v0 = state.position_m, state.speed_mps
+        rolling, grade, adhesion = self._terms[self._gradient_at(x0)]
         tractive = min(max(drive_state.tractive_force_n, -adhesion), adhesion)
         brake = min(max(drive_state.friction_brake_force_n, 0.0), adhesion)
-        electric_brake = tractive < 0.0
-        res = self.resistance_n(state.speed_mps, gradient)
-
-        # The electric brake opposes the motion like the friction brake.
-        active_n = (0.0 if electric_brake else tractive) - res.grade_n
-        passive_n = res.rolling_n + brake + (-tractive if electric_brake else 0.0)
-        # Drag uses the speed at the start of the step (semi-implicit; a few N at 2.5 m/s).
-        drag_n = abs(res.aero_n)
+        electric = -tractive if tractive < 0.0 else 0.0
+        active = tractive - grade if tractive > 0.0 else -grade
         mass = self.vehicle.equivalent_mass_kg
+        # The electric brake holds at rest against a forward push only (see the module docstring).
+        holding = rolling + brake + (electric if active > 0.0 else 0.0)
 
-        v0 = state.speed_mps
         if abs(v0) <= STANDSTILL_SPEED_MPS:
-            v1, dist = self._from_rest(active_n, res.rolling_n + brake, mass, dt_s)
+            v1, dist = _from_rest(active, holding, mass, dt_s)
         else:
-            direction = math.copysign(1.0, v0)
-            accel = (active_n - direction * (passive_n + drag_n)) / mass
+            # Drag uses the speed at the start of the step (semi-implicit; a few N at 2.5 m/s).
+            if v0 > 0.0:
+                accel = (active - rolling - brake - electric - self.vehicle.aero_coeff_n_per_mps2 * v0 * v0) / mass
+            else:
+                accel = (active + rolling + brake + self.vehicle.aero_coeff_n_per_mps2 * v0 * v0) / mass
             v1 = v0 + accel * dt_s
-            if v1 * direction > 0.0:
+            if v1 * v0 > 0.0:
                 dist = 0.5 * (v0 + v1) * dt_s
             else:
-                # Passive forces stop the vehicle inside the step: stop exactly, then see whether
-                # the active forces overcome the static holding (rolling + friction brake).
+                # Passive forces stop the vehicle inside the step: stop exactly, then restart from
+                # rest only if the active forces beat the holding and push the former way.
                 t_stop = -v0 / accel
                 dist = 0.5 * v0 * t_stop
-                v1, dist_rest = self._from_rest(active_n, res.rolling_n + brake, mass, dt_s - t_stop)
-                dist += dist_rest
+                if active * v0 > 0.0:
+                    v1, dist_rest = _from_rest(active, holding, mass, dt_s - t_stop)
+                    dist += dist_rest
+                else:
+                    v1 = 0.0
 
-        new_state = self._accumulate(state, v0, v1, dist, tractive, brake, electric_brake, res, dt_s)
-        return new_state, self._odometry(new_state)
+        # No reversal inside a step: |dist| is the path travelled.
+        path = abs(dist)
+        forward = dist if dist > 0.0 else 0.0
+        x1 = x0 + dist
+        new_state = VehicleState(
+            position_m=x1, speed_mps=v1,
+            tractive_work_j=state.tractive_work_j + (tractive * forward if electric else tractive * dist),
+            friction_brake_work_j=state.friction_brake_work_j + brake * path,
+            rolling_work_j=state.rolling_work_j + rolling * path,
+            # drag ∝ v²: the mean of v0² and v1² over the path
+            aero_work_j=state.aero_work_j + self.vehicle.aero_coeff_n_per_mps2 * 0.5 * (v0 * v0 + v1 * v1) * path,
+            grade_work_j=state.grade_work_j + grade * dist)
+        return new_state, signals.Odometry(position_m=x1, speed_mps=v1, gradient_permille=self._gradient_at(x1))
 
     # -- internals -------------------------------------------------------------------------------
 
-    @staticmethod
-    def _from_rest(active_n: float, holding_n: float, mass_kg: float, dt_s: float) -> tuple[float, float]:
-        """(speed, distance) after dt_s starting at rest; held while |active| <= holding."""
-        if abs(active_n) <= holding_n or dt_s <= 0.0:
-            return 0.0, 0.0
-        accel = (active_n - math.copysign(holding_n, active_n)) / mass_kg
-        return accel * dt_s, 0.5 * accel * dt_s * dt_s
-
-    def _accumulate(self, state: VehicleState, v0: float, v1: float, dist: float, tractive: float,
-                    brake: float, electric_brake: bool, res: Resistance, dt_s: float) -> VehicleState:
-        # Travelled path length for the dissipative terms: |dist| is exact unless the vehicle
-        # reversed inside the step, which only active forces can do after a stop (rare, small).
-        path = abs(dist)
-        if electric_brake:
-            tractive_work = tractive * path
-        else:
-            tractive_work = tractive * dist
-        # Aerodynamic work with the mean of v0|v0| and v1|v1| over the path (drag ∝ v²).
-        aero_coeff = 0.5 * self.vehicle.air_density_kgpm3 * self.vehicle.drag_coeff * self.vehicle.frontal_area_m2
-        aero_work = aero_coeff * 0.5 * (v0 * v0 + v1 * v1) * path
-        return dataclasses.replace(
-            state,
-            position_m=state.position_m + dist,
-            speed_mps=v1,
-            tractive_work_j=state.tractive_work_j + tractive_work,
-            friction_brake_work_j=state.friction_brake_work_j + brake * path,
-            rolling_work_j=state.rolling_work_j + res.rolling_n * path,
-            aero_work_j=state.aero_work_j + aero_work,
-            grade_work_j=state.grade_work_j + res.grade_n * dist)
-
-    def _odometry(self, state: VehicleState) -> signals.Odometry:
-        return signals.Odometry(position_m=state.position_m, speed_mps=state.speed_mps,
-                                gradient_permille=self.track.gradient_at(state.position_m))
+    def _gradient_at(self, position_m: float) -> float:
+        return self.track.gradient_at(position_m) if self._profiled else self.track.gradient_permille
 
     def kinetic_energy_j(self, state: VehicleState) -> float:
         """Kinetic energy including the rotating-mass allowance [J]."""
         return 0.5 * self.vehicle.equivalent_mass_kg * state.speed_mps ** 2
+
+
+def _from_rest(active_n: float, holding_n: float, mass_kg: float, dt_s: float) -> tuple[float, float]:
+    """(speed, distance) after dt_s starting at rest; held while |active| <= holding."""
+    if abs(active_n) <= holding_n or dt_s <= 0.0:
+        return 0.0, 0.0
+    accel = (active_n - math.copysign(holding_n, active_n)) / mass_kg
+    return accel * dt_s, 0.5 * accel * dt_s * dt_s

@@ -1,4 +1,9 @@
-"""TractionDrive against seed 002 eq. 4-5, 15-19 and the §4.1 figures (2 094 rpm, 0.96, 40 kW)."""
+"""TractionDrive against seed 002 eq. 4-5, 15-19 and the §4.1 figures (2 094 rpm, 0.96, 40 kW).
+
+The DriveState at t_k carries the command for (t_k, t_{k+1}] and the energy account of
+(t_{k-2}, t_{k-1}] (traction_drive.py): single steps check the command, ``hold`` (a constant
+command at a constant speed) checks the power of the third output, the first accounted interval.
+"""
 import dataclasses
 import math
 from pathlib import Path
@@ -42,6 +47,17 @@ def step(drive, torque_nm, speed_mps, regen_limit_w=0.0, voltage_v=665.6, state=
     return drive.step(state, drive_command=signals.DriveCommand(torque_nm, regen_limit_w),
                       odometry=signals.Odometry(speed_mps=speed_mps),
                       pack=signals.PackState(voltage_v=voltage_v), dt_s=dt_s)
+
+
+def hold(drive, torque_nm, speed_mps, regen_limit_w=0.0, voltage_v=665.6, steps=3, dt_s=0.1):
+    """(state, output) after ``steps`` steps of one command at a constant speed (odometry x = v·t)."""
+    state = drive.initial_state()
+    command = signals.DriveCommand(torque_nm, regen_limit_w)
+    pack = signals.PackState(voltage_v=voltage_v)
+    for k in range(steps):
+        state, out = drive.step(state, drive_command=command, odometry=signals.Odometry(
+            position_m=k * speed_mps * dt_s, speed_mps=speed_mps), pack=pack, dt_s=dt_s)
+    return state, out
 
 
 def test_wheel_radius_is_derived_from_eq17(params):
@@ -124,7 +140,7 @@ def test_inverter_efficiency_has_the_fig6_shape(drive, params):
 
 
 def test_motoring_request_beyond_the_envelope_is_limited_to_the_peak_power(drive):
-    _, out = step(drive, 473.0, V_MAX_MPS)
+    _, out = hold(drive, 473.0, V_MAX_MPS)
     assert out.mode == signals.DriveState.MODE_MOTORING
     assert out.dc_power_w == pytest.approx(60e3, rel=1e-6)
     assert out.torque_nm == pytest.approx(out.torque_limit_nm)
@@ -134,40 +150,38 @@ def test_tractive_force_relations(drive, params):
     k = params.gear_ratio / params.wheel_radius_m
     _, motoring = step(drive, 100.0, V_MAX_MPS)
     assert motoring.tractive_force_n == pytest.approx(100.0 * k * params.gearbox_efficiency)
-    _, generating = step(drive, -100.0, V_MAX_MPS, regen_limit_w=1e6)
+    _, generating = hold(drive, -100.0, V_MAX_MPS, regen_limit_w=1e6)
     assert generating.mode == signals.DriveState.MODE_GENERATING
     assert generating.tractive_force_n == pytest.approx(-100.0 * k / params.gearbox_efficiency)
     assert generating.friction_brake_force_n == 0.0
 
 
 def test_regen_is_limited_by_the_commanded_power_and_the_rest_goes_to_friction(drive, params):
-    _, out = step(drive, -300.0, V_MAX_MPS, regen_limit_w=20e3)
+    _, out = hold(drive, -300.0, V_MAX_MPS, regen_limit_w=20e3)
     assert -out.dc_power_w == pytest.approx(20e3, rel=1e-6)
     requested_force = 300.0 * params.gear_ratio / (params.gearbox_efficiency * params.wheel_radius_m)
     assert -out.tractive_force_n + out.friction_brake_force_n == pytest.approx(requested_force)
 
 
 def test_regen_disabled_brakes_by_friction_only(drive):
-    _, out = step(drive, -100.0, V_MAX_MPS, regen_limit_w=0.0)
+    _, out = hold(drive, -100.0, V_MAX_MPS, regen_limit_w=0.0)
     assert out.mode == signals.DriveState.MODE_IDLE and out.dc_power_w == 0.0
     assert out.friction_brake_force_n > 0.0
 
 
 def test_braking_request_at_standstill_holds_with_the_friction_brakes(drive):
-    _, out = step(drive, -200.0, 0.0, regen_limit_w=50e3)
+    _, out = hold(drive, -200.0, 0.0, regen_limit_w=50e3)
     assert out.torque_nm == 0.0 and out.dc_power_w == 0.0 and out.tractive_force_n == 0.0
     assert out.friction_brake_force_n > 0.0
 
 
 def test_sustained_peak_load_falls_back_to_the_continuous_rating(drive):
-    state, out = step(drive, 473.0, V_MAX_MPS)
-    for _ in range(1500):  # 150 s at the peak limit
-        state, out = step(drive, 473.0, V_MAX_MPS, state=state)
+    _, out = hold(drive, 473.0, V_MAX_MPS, steps=1500)  # 150 s at the peak limit
     assert out.dc_power_w == pytest.approx(35e3, rel=1e-6)
 
 
 def test_idle_drive_draws_nothing(drive):
-    _, out = step(drive, 0.0, V_MAX_MPS)
+    _, out = hold(drive, 0.0, V_MAX_MPS)
     assert out.mode == signals.DriveState.MODE_IDLE and out.dc_power_w == 0.0 and math.isnan(out.efficiency)
 
 
@@ -182,15 +196,80 @@ def test_motoring_efficiency_is_in_0_1_over_the_envelope(drive, torque_fraction,
 @settings(max_examples=200, deadline=None)
 @given(request=st.floats(-473.0, 473.0), speed_mps=st.floats(-1.0, 6.0), regen_w=st.floats(0.0, 80e3),
        voltage_v=st.floats(200.0, 800.0))
-def test_step_energy_flows_are_consistent(drive, params, request, speed_mps, regen_w, voltage_v):
-    _, out = step(drive, request, speed_mps, regen_limit_w=regen_w, voltage_v=voltage_v)
+def test_steady_energy_flows_are_consistent(drive, params, request, speed_mps, regen_w, voltage_v):
+    _, out = hold(drive, request, speed_mps, regen_limit_w=regen_w, voltage_v=voltage_v)
     assert out.dc_power_w == pytest.approx(out.shaft_power_w + out.motor_loss_w + out.inverter_loss_w, abs=1e-6)
-    wheel_w = out.tractive_force_n * speed_mps
+    wheel_w = out.tractive_force_n * speed_mps * (1.0 if out.tractive_force_n > 0.0 or speed_mps > 0.0 else 0.0)
     assert wheel_w == pytest.approx(out.shaft_power_w - out.gearbox_loss_w, abs=1e-6)
     assert abs(out.torque_nm) <= abs(request) + 1e-9
+    # at a constant speed the limits taken at the measured speed hold over the interval
     assert out.dc_power_w <= params.inverter_peak_power_w * (1 + 1e-9)
     assert -out.dc_power_w <= regen_w * (1 + 1e-9) + 1e-9
-    assert out.friction_brake_force_n >= 0.0
+    assert out.friction_brake_force_n >= 0.0 and out.gearbox_loss_w >= -1e-9
+
+
+@settings(max_examples=100, deadline=None)
+@given(requests=st.lists(st.floats(-473.0, 473.0), min_size=4, max_size=8),
+       positions=st.lists(st.floats(-0.5, 1.5), min_size=10, max_size=10))
+def test_each_output_accounts_the_force_published_two_steps_before_over_the_distance_covered(
+        drive, params, requests, positions):
+    """Whatever the odometry: W = F_{k-2}·Δx (·max(Δx, 0) braking) = shaft − gearbox loss, and DC = shaft + losses."""
+    dt = 0.2
+    state, x = drive.initial_state(), [0.0]
+    for dx in positions:
+        x.append(x[-1] + dx)
+    published = []
+    for k, request in enumerate(requests + [0.0, 0.0]):
+        odo = signals.Odometry(position_m=x[k], speed_mps=(x[k] - x[k - 1]) / dt if k else 0.0)
+        state, out = drive.step(state, drive_command=signals.DriveCommand(request, 80e3), odometry=odo,
+                                pack=NOMINAL_PACK, dt_s=dt)
+        published.append(out)
+        if k >= 2:
+            force, dx = published[k - 2].tractive_force_n, x[k] - x[k - 1]
+            work_j = force * (dx if force > 0.0 or dx > 0.0 else 0.0)
+            assert (out.shaft_power_w - out.gearbox_loss_w) * dt == pytest.approx(work_j, rel=1e-12, abs=1e-9)
+            assert out.dc_power_w == pytest.approx(out.shaft_power_w + out.motor_loss_w + out.inverter_loss_w,
+                                                   rel=1e-12, abs=1e-9)
+            assert out.gearbox_loss_w >= 0.0
+            if published[k - 2].torque_nm == 0.0:
+                assert out.mode == signals.DriveState.MODE_IDLE and out.dc_power_w == 0.0
+        else:
+            assert out.mode == signals.DriveState.MODE_IDLE and out.dc_power_w == 0.0
+
+
+def test_stalled_motor_draws_its_copper_and_inverter_losses(drive, params):
+    _, out = hold(drive, 200.0, 0.0)
+    assert out.mode == signals.DriveState.MODE_MOTORING and out.shaft_power_w == 0.0
+    assert out.dc_power_w == pytest.approx(drive.dc_power_w(200.0, 0.0), rel=1e-12)
+    assert out.dc_power_w > 0.0 and out.efficiency == 0.0
+
+
+@pytest.mark.parametrize("speed_mps", [1.5, 2.5, 4.0, 6.0])
+@pytest.mark.parametrize("power_limit_w", [35e3, 60e3, 20e3])
+def test_closed_form_motoring_limit_meets_the_power_limit(drive, params, speed_mps, power_limit_w):
+    omega = drive.motor_speed_radps(speed_mps)
+    envelope = drive.envelope_torque_nm(omega)
+    limit = drive._motoring_limit(envelope, omega, power_limit_w)
+    if drive.dc_power_w(envelope, omega) <= power_limit_w:
+        assert limit == envelope
+    else:
+        assert drive.dc_power_w(limit, omega) == pytest.approx(power_limit_w, rel=1e-12)
+
+
+@pytest.mark.parametrize("request_nm, speed_mps", [(473.0, 0.5), (-473.0, 0.5)])
+def test_force_is_capped_at_the_vehicle_adhesion_limit(drive, vehicle, request_nm, speed_mps):
+    _, out = step(drive, request_nm, speed_mps, regen_limit_w=1e6)
+    assert abs(out.tractive_force_n) == pytest.approx(vehicle.adhesion_limit_n(0.0), rel=1e-5)
+    assert abs(out.tractive_force_n) <= vehicle.adhesion_limit_n(0.0)
+    # the brake the drive cannot deliver electrically goes to the friction brakes
+    if request_nm < 0.0:
+        assert out.friction_brake_force_n > 0.0
+
+
+def test_config_adhesion_limit_is_the_vehicle_figure(params, vehicle):
+    # at or just below the vehicle's: the vehicle must never cap the force the drive accounts for
+    assert params.adhesion_force_limit_n == pytest.approx(vehicle.adhesion_limit_n(0.0), rel=1e-5)
+    assert params.adhesion_force_limit_n <= vehicle.adhesion_limit_n(0.0)
 
 
 @pytest.mark.parametrize("field, value", [("gear_ratio", 0.0), ("gearbox_efficiency", 0.0),
@@ -233,6 +312,36 @@ def test_lockstep_start_on_35_permille_and_dt_halving(params, cfg):
     fine, odo_fine = _cycle(drive, vehicle, 0.05)
     assert odo_fine.speed_mps == 0.0 and odo_coarse.speed_mps == 0.0
     assert coarse == pytest.approx(fine, rel=5e-3)
+
+
+@pytest.mark.parametrize("dt_s", [0.1, 0.5])
+@pytest.mark.parametrize("gradient_permille", [0.0, 35.0, -35.0])
+def test_lockstep_dc_energy_is_the_vehicle_work_plus_the_losses(params, cfg, dt_s, gradient_permille):
+    drive = TractionDrive(params)
+    vehicle = VehicleDynamics(from_mapping(VehicleParams, cfg["vehicle"], prefix="vehicle."),
+                              TrackParams(gradient_permille=gradient_permille))
+    d_state, v_state = drive.initial_state(), vehicle.initial_state()
+    out, odo = drive.initial_output(d_state), vehicle.initial_output(v_state)
+    dc_j = loss_j = returned_j = 0.0
+    released_j, mechanical = 0.0, 0.0
+    weight = vehicle.vehicle.mass_kg * vehicle.vehicle.gravity_mps2 * math.sin(math.atan(gradient_permille / 1000))
+    t = 0.0
+    while t < 60.0:
+        torque = 473.0 if t < 9.0 else 98.4 if t < 30.0 else -473.0 if t < 58.0 else 0.0
+        command = signals.DriveCommand(torque_request_nm=torque, regen_power_limit_w=30e3)
+        d_state, new_out = drive.step(d_state, drive_command=command, odometry=odo, pack=NOMINAL_PACK, dt_s=dt_s)
+        v_state, odo = vehicle.step(v_state, drive_state=out, dt_s=dt_s)
+        out = new_out
+        dc_j += out.dc_power_w * dt_s
+        loss_j += (out.motor_loss_w + out.inverter_loss_w + out.gearbox_loss_w) * dt_s
+        returned_j += max(-out.dc_power_w, 0.0) * dt_s
+        now = vehicle.kinetic_energy_j(v_state) + weight * v_state.position_m
+        released_j += max(mechanical - now, 0.0)
+        mechanical = now
+        t += dt_s
+    assert out.torque_nm == 0.0 and d_state.settling_torque_nm == 0.0   # every interval accounted
+    assert dc_j - loss_j == pytest.approx(v_state.tractive_work_j, rel=1e-9, abs=1e-6)
+    assert returned_j <= released_j
 
 
 def test_initial_output_holds_the_parked_vehicle_on_the_maximum_grade(drive, cfg):
