@@ -1,0 +1,675 @@
+"""`raps run` with the node graph: start the five nodes per vehicle, drive /clock, record, supervise.
+
+The orchestrator is the only publisher of ``/clock`` and the recorder of every topic:
+
+- It starts each node as its own process (the installed ``ros2 run`` executable when the package is
+  installed, ``python -m <module>`` in a source tree), in the vehicle's namespace, with the vehicle
+  YAML as ``--params-file`` and the run's values (step, mission, gradient) as ``-p`` overrides.
+- Lockstep (raps_plant/lockstep.py): a clock value ``t`` allows every step stamped ``<= t``. Once
+  every per-step topic of every vehicle stamped ``t_k`` has arrived, step ``k`` is *committed*:
+  its messages are written to the bag, the mission phases are checked, and the clock is advanced.
+  With ``window`` = 1 this is strict lockstep (``t_{k+1}`` after step ``k``; ``--realtime`` uses
+  it, paced by the wall clock). By default (``DEFAULT_WINDOW``) the clock is ``t_{k+window}``,
+  republished every ``window/2`` steps: the nodes run ahead of the recorder, which takes the
+  recorder's round trip and most clock messages out of each step. The values computed do not
+  depend on the window: every output is a function of stamped inputs only.
+- Raw subscriptions: the recorder receives CDR bytes, reads the stamp at a fixed offset, and writes
+  them unchanged; only MissionPhase is deserialized (for ``finished``).
+- Start-up needs no handshake: every topic is TRANSIENT_LOCAL, so whatever a node publishes before
+  a peer's subscription matched is delivered on matching. The clock ``t_0`` is published at once.
+- The run ends at the first step whose MissionPhase says ``finished`` (per vehicle; the in-process
+  engine ends at the same step). Later steps (run ahead within the window) are not recorded.
+- Supervision: a node that exits or dies stops the run within a poll period, with "node <name>
+  exited with code N" on stderr and exit status 1; SIGINT/SIGTERM stop the run (130/143). In
+  every case the nodes are stopped (SIGINT, then SIGTERM, then SIGKILL, each with a grace period,
+  and reaped) and the bag is closed with every committed step in it.
+"""
+from __future__ import annotations
+
+import argparse
+import datetime
+import functools
+import importlib
+import json
+import math
+import os
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Sequence
+
+from raps_plant import msg_conversion
+
+NS_PER_S = msg_conversion.NS_PER_S
+EXIT_NODE_FAILED = 1
+EXIT_TIMEOUT = 1
+EXIT_SIGNAL_BASE = 128
+POLL_PERIOD_S = 0.1
+STOP_GRACE_S = 2.0
+START_TIMEOUT_S = 60.0
+STALL_TIMEOUT_S = 20.0
+DRAIN_TIMEOUT_S = 2.0
+DEFAULT_WINDOW = 16
+LOG_TAIL_LINES = 6
+DIAGNOSTICS_TOPIC = "diagnostics"
+CLOCK_TOPIC = "/clock"
+PHASE_TOPIC = "mission/phase"
+
+
+@dataclass(frozen=True)
+class NodeSpec:
+    """One node of a vehicle: its ROS node name, package, executable and Python module."""
+
+    name: str
+    package: str
+    executable: str
+    module: str
+
+
+NODES = (
+    NodeSpec("energy_supervisor", "raps_controller", "energy_supervisor_node",
+             "raps_controller.energy_supervisor_node"),
+    NodeSpec("traction_drive", "raps_plant", "traction_drive_node", "raps_plant.traction_drive_node"),
+    NodeSpec("vehicle_dynamics", "raps_plant", "vehicle_dynamics_node",
+             "raps_plant.vehicle_dynamics_node"),
+    NodeSpec("battery", "raps_bms", "battery_node", "raps_bms.battery_node"),
+    NodeSpec("braking_chopper", "raps_plant", "braking_chopper_node", "raps_plant.braking_chopper_node"),
+)
+
+
+def node_command(spec: NodeSpec) -> list[str]:
+    """The command that starts ``spec``: the installed executable if its package is installed.
+
+    ``ros2 run`` layout: ``<prefix>/lib/<package>/<executable>``. In a source tree (no install) the
+    module runs with this interpreter, which must then find the package on PYTHONPATH.
+    """
+    from ament_index_python.packages import PackageNotFoundError, get_package_prefix
+    try:
+        installed = Path(get_package_prefix(spec.package)) / "lib" / spec.package / spec.executable
+    except PackageNotFoundError:
+        installed = None
+    if installed is not None and os.access(installed, os.X_OK):
+        return [str(installed)]
+    return [sys.executable, "-m", spec.module]
+
+
+def ros_value(value: Any) -> str:
+    """A ``-p name:=value`` value that ROS parses back to the same Python value and type."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, int):
+        return str(value)
+    return json.dumps(str(value))
+
+
+@dataclass(frozen=True)
+class GraphConfig:
+    """Everything one graph run needs; built by :func:`config_from_args` or by tests."""
+
+    params_file: Path
+    step_s: float
+    namespaces: tuple[str, ...]
+    bag_dir: Path
+    log_dir: Path
+    # node name -> {parameter: value} passed as -p overrides (on top of the YAML).
+    overrides: dict[str, dict[str, Any]]
+    nodes: tuple[NodeSpec, ...] = NODES
+    window: int = DEFAULT_WINDOW
+    realtime: bool = False
+    max_steps: int | None = None
+    start_timeout_s: float = START_TIMEOUT_S
+    stall_timeout_s: float = STALL_TIMEOUT_S
+
+    def __post_init__(self) -> None:
+        if not 1 <= self.window <= 50:
+            # The publishers keep 100 messages (TRANSIENT_LOCAL history): the run-ahead must stay
+            # well inside it, or a late subscription could miss a step.
+            raise ValueError(f"window = {self.window} is outside the allowed range [1, 50]")
+        if len(set(self.namespaces)) != len(self.namespaces):
+            raise ValueError(f"namespaces must be distinct, got {self.namespaces}")
+
+    @property
+    def dt_ns(self) -> int:
+        return int(round(self.step_s * NS_PER_S))
+
+
+@dataclass
+class RunResult:
+    """How a graph run ended and what it recorded."""
+
+    status: str                       # finished | node_exit | signal | timeout | max_steps
+    exit_code: int
+    message: str
+    steps_committed: int
+    end_ns: dict[str, int]            # namespace -> stamp of its last recorded step
+    wall_time_s: float
+    startup_s: float
+    phases_s: dict[str, float] = field(default_factory=dict)
+
+
+def vehicle_topic(namespace: str, topic: str) -> str:
+    return f"{namespace}/{topic}" if namespace else f"/{topic}"
+
+
+def diagnostics_stamps(dt_ns: int, end_ns: int) -> set[int]:
+    """Stamps at which a lockstep node publishes diagnostics up to ``end_ns``: the first step at or
+    after each whole second (raps_plant/lockstep.py)."""
+    stamps = set()
+    for second in range(end_ns // NS_PER_S + 1):
+        stamp = -(-second * NS_PER_S // dt_ns) * dt_ns
+        if stamp <= end_ns:
+            stamps.add(stamp)
+    return stamps
+
+
+class NodeProcess:
+    """One node process with its log file; stopped by escalating signals to its process group."""
+
+    def __init__(self, spec: NodeSpec, namespace: str, command: list[str], log_path: Path) -> None:
+        self.spec = spec
+        self.namespace = namespace
+        self.label = f"{namespace}/{spec.name}" if namespace else spec.name
+        self.command = command
+        self.log_path = log_path
+        self.popen: subprocess.Popen | None = None
+
+    def start(self) -> None:
+        self.log_path.parent.mkdir(parents=True, exist_ok=True)
+        with open(self.log_path, "wb") as log:
+            # Own session: a terminal's Ctrl-C reaches the orchestrator only, which then stops
+            # the nodes in order (and closes the bag) instead of racing them.
+            self.popen = subprocess.Popen(self.command, stdin=subprocess.DEVNULL, stdout=log,
+                                          stderr=subprocess.STDOUT, start_new_session=True)
+
+    def poll(self) -> int | None:
+        return None if self.popen is None else self.popen.poll()
+
+    def signal(self, signum: int) -> None:
+        if self.popen is not None and self.popen.poll() is None:
+            try:
+                os.killpg(self.popen.pid, signum)
+            except ProcessLookupError:
+                pass
+
+    def cpu_s(self) -> float:
+        """User + system CPU seconds used so far (Linux /proc; NaN where unavailable)."""
+        if self.popen is None:
+            return math.nan
+        try:
+            fields = Path(f"/proc/{self.popen.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            return math.nan
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+    def log_tail(self, lines: int = LOG_TAIL_LINES) -> str:
+        try:
+            text = self.log_path.read_text(errors="replace").strip().splitlines()
+        except OSError:
+            return ""
+        return "\n".join("    " + line for line in text[-lines:])
+
+
+def describe_exit(code: int) -> str:
+    if code < 0:
+        try:
+            return f"{code} (killed by {signal.Signals(-code).name})"
+        except ValueError:
+            return str(code)
+    return str(code)
+
+
+def stop_processes(processes: Sequence[NodeProcess], grace_s: float = STOP_GRACE_S) -> None:
+    """Stop every process: SIGINT, then SIGTERM, then SIGKILL, each after ``grace_s``; reap all."""
+    for signum in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+        alive = [p for p in processes if p.poll() is None]
+        if not alive:
+            break
+        for p in alive:
+            p.signal(signum)
+        deadline = time.monotonic() + grace_s
+        while time.monotonic() < deadline and any(p.poll() is None for p in alive):
+            time.sleep(0.02)
+    for p in processes:
+        if p.popen is not None:
+            try:
+                p.popen.wait(timeout=grace_s)
+            except subprocess.TimeoutExpired:
+                pass
+
+
+def _message_class(type_name: str) -> type:
+    package, _, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.msg"), name)
+
+
+class _Slot:
+    """Everything received for one stamp that is not committed yet."""
+
+    __slots__ = ("count", "items", "phases")
+
+    def __init__(self) -> None:
+        self.count = 0
+        self.items: list[tuple[int, str, bytes]] = []   # (vehicle, topic, cdr)
+        self.phases: dict[int, bytes] = {}
+
+
+def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProcess]):
+    """The orchestrator's rclpy node (built here so importing this module does not need rclpy)."""
+    from rclpy.node import Node
+    from rclpy.serialization import serialize_message
+    from rclpy.task import Future
+    from raps_msgs.msg import MissionPhase
+    from raps_plant import signals
+    from raps_plant.lockstep import CLOCK_QOS, DIAGNOSTICS_QOS, STEP_QOS
+    from rosgraph_msgs.msg import Clock
+
+    step_topics = tuple(msg_conversion.STEP_TOPICS)
+    n_topics = len(step_topics)
+    phase_codec = msg_conversion.SignalCodec(MissionPhase, signals.MissionPhase)
+    n_nodes = len(cfg.nodes)
+    dt_ns = cfg.dt_ns
+
+    class Recorder(Node):
+        def __init__(self) -> None:
+            super().__init__("raps_orchestrator", namespace="/", use_global_arguments=False,
+                             start_parameter_services=False)
+            self.done = Future()
+            self.interrupted = 0
+            self.active = set(range(len(cfg.namespaces)))
+            self.end_ns: dict[int, int] = {}
+            self.next_commit_ns = 0
+            self.committed = 0
+            self.published_k = -1
+            self.pending: dict[int, _Slot] = {}
+            self.diag_received = [0] * len(cfg.namespaces)
+            self.diag_expected: list[int | None] = [None] * len(cfg.namespaces)
+            self.last_progress = time.monotonic()
+            self.started = time.monotonic()
+            self.startup_s = math.nan
+            self.first_commit_at = math.nan
+            self.last_commit_at = math.nan
+            self.draining_since: float | None = None
+            self.outcome: tuple[str, int, str] | None = None
+            self.write_s = 0.0
+            self._clock_msg = Clock()
+            self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
+            writer.add_topic(CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", [CLOCK_QOS])
+            for v, ns in enumerate(cfg.namespaces):
+                for topic in step_topics:
+                    type_name = msg_conversion.STEP_TOPICS[topic][0]
+                    full = vehicle_topic(ns, topic)
+                    writer.add_topic(full, type_name, [STEP_QOS])
+                    self.create_subscription(
+                        _message_class(type_name), full,
+                        functools.partial(self._on_step, v, full, topic == PHASE_TOPIC),
+                        STEP_QOS, raw=True)
+                full = vehicle_topic(ns, DIAGNOSTICS_TOPIC)
+                writer.add_topic(full, "diagnostic_msgs/msg/DiagnosticArray",
+                                 [DIAGNOSTICS_QOS] * n_nodes)
+                self.create_subscription(_message_class("diagnostic_msgs/msg/DiagnosticArray"), full,
+                                         functools.partial(self._on_diagnostics, v, full),
+                                         DIAGNOSTICS_QOS, raw=True)
+            self.create_timer(POLL_PERIOD_S, self._supervise)
+            if cfg.realtime:
+                self.wall_start = math.inf   # set when step 0 is in: discovery is not sim time
+                self.create_timer(min(cfg.step_s, POLL_PERIOD_S) / 2.0, self._realtime_tick)
+                self._publish_clock(0)
+            else:
+                self._publish_clock(cfg.window - 1)
+
+        # -- clock ------------------------------------------------------------------------
+        def _publish_clock(self, k: int) -> None:
+            stamp = k * dt_ns
+            self._clock_msg.clock.sec, self._clock_msg.clock.nanosec = divmod(stamp, NS_PER_S)
+            self._clock_pub.publish(self._clock_msg)
+            self._slot(stamp).items.append((-1, CLOCK_TOPIC, serialize_message(self._clock_msg)))
+            self.published_k = k
+
+        def _realtime_tick(self) -> None:
+            k = self.published_k + 1
+            if self.committed >= k and time.monotonic() - self.wall_start >= k * cfg.step_s:
+                self._publish_clock(k)
+
+        # -- receiving and committing ----------------------------------------------------
+        def _slot(self, stamp: int) -> _Slot:
+            slot = self.pending.get(stamp)
+            if slot is None:
+                self.pending[stamp] = slot = _Slot()
+            return slot
+
+        def _on_step(self, v: int, topic: str, is_phase: bool, data: bytes) -> None:
+            if v not in self.active:
+                return
+            stamp = msg_conversion.cdr_stamp_ns(data)
+            slot = self._slot(stamp)
+            slot.items.append((v, topic, data))
+            slot.count += 1
+            if is_phase:
+                slot.phases[v] = data
+            if stamp == self.next_commit_ns and slot.count == n_topics * len(self.active):
+                self._commit()
+
+        def _on_diagnostics(self, v: int, topic: str, data: bytes) -> None:
+            stamp = msg_conversion.cdr_stamp_ns(data)
+            if v in self.end_ns and stamp > self.end_ns[v]:
+                return
+            if stamp < self.next_commit_ns:
+                t0 = time.perf_counter()
+                writer.write(topic, data, stamp)
+                self.write_s += time.perf_counter() - t0
+                self.diag_received[v] += 1
+                self._check_drained()
+            else:
+                self._slot(stamp).items.append((v, topic, data))
+
+        def _commit(self) -> None:
+            while True:
+                stamp = self.next_commit_ns
+                slot = self.pending.get(stamp)
+                if slot is None or slot.count != n_topics * len(self.active):
+                    break
+                del self.pending[stamp]
+                t0 = time.perf_counter()
+                for v, topic, data in slot.items:
+                    if v < 0 or v in self.active:
+                        writer.write(topic, data, stamp)
+                        if topic.endswith(DIAGNOSTICS_TOPIC):
+                            self.diag_received[v] += 1
+                self.write_s += time.perf_counter() - t0
+                now = time.monotonic()
+                if self.committed == 0:
+                    self.startup_s = now - self.started
+                    self.first_commit_at = self.wall_start = now
+                self.last_commit_at = now
+                self.committed += 1
+                self.next_commit_ns = stamp + dt_ns
+                self.last_progress = now
+                for v, data in slot.phases.items():
+                    if phase_codec.decode(data).finished:
+                        self._vehicle_finished(v, stamp)
+                if not self.active:
+                    self._finish("finished", 0, f"mission finished after {self.committed - 1} steps")
+                    return
+                if cfg.max_steps is not None and self.committed > cfg.max_steps:
+                    for v in list(self.active):
+                        self._vehicle_finished(v, stamp)
+                    self._finish("max_steps", 0, f"stopped after --max-steps {cfg.max_steps}")
+                    return
+            if not cfg.realtime:
+                target = self.committed - 1 + cfg.window
+                if target - self.published_k >= max(1, cfg.window // 2):
+                    self._publish_clock(target)
+
+        def _vehicle_finished(self, v: int, stamp: int) -> None:
+            self.active.discard(v)
+            self.end_ns[v] = stamp
+            self.diag_expected[v] = n_nodes * len(diagnostics_stamps(dt_ns, stamp))
+            for later, slot in self.pending.items():
+                if later > stamp:
+                    slot.items = [item for item in slot.items if item[0] != v]
+                    slot.count = sum(1 for item in slot.items
+                                     if item[0] >= 0 and not item[1].endswith(DIAGNOSTICS_TOPIC))
+                    slot.phases.pop(v, None)
+
+        # -- ending -----------------------------------------------------------------------
+        def _finish(self, status: str, code: int, message: str) -> None:
+            if self.outcome is None:
+                self.outcome = (status, code, message)
+            if status in ("finished", "max_steps"):
+                self.draining_since = time.monotonic()
+                self._check_drained()
+            elif not self.done.done():
+                self.done.set_result(status)
+
+        def _check_drained(self) -> None:
+            if self.draining_since is None or self.done.done():
+                return
+            complete = all(expected is None or received >= expected
+                           for received, expected in zip(self.diag_received, self.diag_expected))
+            if complete or time.monotonic() - self.draining_since > DRAIN_TIMEOUT_S:
+                if not complete:
+                    print("raps run: warning: some final diagnostics did not arrive in time",
+                          file=sys.stderr)
+                self.done.set_result(self.outcome[0])
+
+        def _supervise(self) -> None:
+            if self.interrupted:
+                name = signal.Signals(self.interrupted).name
+                self._finish("signal", EXIT_SIGNAL_BASE + self.interrupted,
+                             f"{name} received: stopping the graph")
+                return
+            for p in processes:
+                code = p.poll()
+                if code is not None:
+                    tail = p.log_tail()
+                    self._finish("node_exit", EXIT_NODE_FAILED,
+                                 f"node {p.label} exited with code {describe_exit(code)}"
+                                 + (f"; its last output:\n{tail}" if tail else ""))
+                    return
+            self._check_drained()
+            now = time.monotonic()
+            if self.committed == 0 and now - self.started > cfg.start_timeout_s:
+                self._finish("timeout", EXIT_TIMEOUT, f"the graph did not start within "
+                             f"{cfg.start_timeout_s:g} s: {self.missing()}")
+            elif self.committed > 0 and self.draining_since is None \
+                    and now - self.last_progress > cfg.stall_timeout_s:
+                self._finish("timeout", EXIT_TIMEOUT, f"no step for {cfg.stall_timeout_s:g} s "
+                             f"at t = {self.next_commit_ns / NS_PER_S:g} s: {self.missing()}")
+
+        def missing(self) -> str:
+            slot = self.pending.get(self.next_commit_ns, _Slot())
+            have = {topic for _, topic, _ in slot.items}
+            wanted = [vehicle_topic(cfg.namespaces[v], t) for v in sorted(self.active)
+                      for t in step_topics]
+            return "waiting for " + ", ".join(t for t in wanted if t not in have)
+
+    return Recorder()
+
+
+def run_graph(cfg: GraphConfig) -> RunResult:
+    """Start the graph, step it to the end of the mission (or a fault), record, stop; never raises
+    on a node fault or signal (see :class:`RunResult`)."""
+    import rclpy
+    from rclpy.experimental import EventsExecutor
+    from rclpy.signals import SignalHandlerOptions
+    from raps_tools.bag_writer import BagWriter
+
+    wall_start = time.perf_counter()
+    cpu_start = time.process_time()
+    processes = []
+    for ns in cfg.namespaces:
+        for spec in cfg.nodes:
+            args = ["--ros-args"]
+            if ns:
+                args += ["-r", f"__ns:={ns}"]
+            args += ["--params-file", str(cfg.params_file), "-p", "use_sim_time:=true",
+                     "-p", f"sim.step_s:={ros_value(float(cfg.step_s))}"]
+            for name, value in cfg.overrides.get(spec.name, {}).items():
+                args += ["-p", f"{name}:={ros_value(value)}"]
+            log = cfg.log_dir / f"{ns.strip('/').replace('/', '_') or 'root'}_{spec.name}.log"
+            processes.append(NodeProcess(spec, ns, node_command(spec) + args, log))
+
+    rclpy.init(args=[], signal_handler_options=SignalHandlerOptions.NO)
+    writer = BagWriter(cfg.bag_dir)
+    previous_handlers = {}
+    recorder = None
+    try:
+        recorder = _make_recorder(cfg, writer, processes)
+
+        def on_signal(signum, _frame):
+            recorder.interrupted = signum
+
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            previous_handlers[signum] = signal.signal(signum, on_signal)
+        for p in processes:
+            p.start()
+        executor = EventsExecutor()
+        executor.add_node(recorder)
+        # Always with a timeout: without one the EventsExecutor busy-waits in this rclpy build
+        # (raps_plant.lockstep.spin).
+        while not recorder.done.done():
+            executor.spin_until_future_complete(recorder.done, timeout_sec=POLL_PERIOD_S)
+        executor.shutdown()
+        if recorder.outcome is None:
+            recorder.outcome = ("signal", EXIT_SIGNAL_BASE + signal.SIGINT, "interrupted")
+    finally:
+        cpu = {f"cpu_s[{p.label}]": p.cpu_s() for p in processes}
+        cpu["cpu_s[orchestrator]"] = time.process_time() - cpu_start
+        stop_start = time.perf_counter()
+        stop_processes(processes)
+        stop_s = time.perf_counter() - stop_start
+        writer.close()
+        for signum, handler in previous_handlers.items():
+            signal.signal(signum, handler)
+        if recorder is not None:
+            recorder.destroy_node()
+        rclpy.try_shutdown()
+    status, code, message = recorder.outcome
+    end_ns = {cfg.namespaces[v]: stamp for v, stamp in recorder.end_ns.items()}
+    return RunResult(
+        status=status, exit_code=code, message=message, steps_committed=recorder.committed,
+        end_ns=end_ns, wall_time_s=time.perf_counter() - wall_start, startup_s=recorder.startup_s,
+        phases_s={"launch_and_discovery_s": recorder.startup_s,
+                  "stepping_s": recorder.last_commit_at - recorder.first_commit_at,
+                  "recorder_bag_write_s": recorder.write_s,
+                  "stop_nodes_s": stop_s, **cpu})
+
+
+# --- `raps run` (graph engine) -----------------------------------------------------------------
+
+def vehicle_namespaces(namespace: str | None, vehicles: int) -> tuple[str, ...]:
+    """``--namespace`` and ``--vehicles`` to absolute namespaces ("" = the root namespace)."""
+    base = "" if not namespace else "/" + namespace.strip("/")
+    if vehicles == 1:
+        return (base,)
+    return tuple(f"{base}/vehicle_{i}" for i in range(1, vehicles + 1))
+
+
+def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = DEFAULT_WINDOW,
+                     max_steps: int | None = None):
+    """The GraphConfig and the resolved mission of a ``raps run`` command line."""
+    from raps_controller.mission import resolve_mission
+    from raps_tools import engine
+
+    params_file = Path(engine.DEFAULT_CONFIG if args.config is None else args.config).resolve()
+    mission = resolve_mission(args.mission)
+    if args.gradient_permille is not None:
+        mission = mission.with_gradient(args.gradient_permille)
+    # A mission file is handed to the node by absolute path: the nodes do not share our cwd rules.
+    mission_ref = str(Path(args.mission).resolve()) if Path(args.mission).suffix in (".yaml", ".yml") \
+        or Path(args.mission).exists() else args.mission
+    step_s = args.step_s if args.step_s is not None else engine.load_config(params_file).step_s
+    gradient = float(mission.gradient_permille)
+    overrides = {
+        "energy_supervisor": {"mission.name": mission_ref, "mission.gradient_permille": gradient},
+        # The mission's gradient is the track's, as in the in-process engine (engine.Components).
+        "vehicle_dynamics": {"track.gradient_permille": gradient},
+    }
+    cfg = GraphConfig(params_file=params_file, step_s=float(step_s),
+                      namespaces=vehicle_namespaces(args.namespace, args.vehicles),
+                      bag_dir=out_dir / "bag", log_dir=out_dir / "logs", overrides=overrides,
+                      window=1 if args.realtime else window, realtime=bool(args.realtime),
+                      max_steps=max_steps)
+    return cfg, mission
+
+
+def series_and_kpis(cfg: GraphConfig, namespace: str) -> tuple[dict, dict]:
+    """Read one vehicle's series back from the bag (the analysis code path) and compute its KPIs."""
+    from raps_tools import bag_reader, engine, kpi
+    series, _meta = bag_reader.read_series(cfg.bag_dir, namespace)
+    co2 = engine.load_config(cfg.params_file).params["genset"].co2_per_fuel_kgpkg
+    return series, kpi.compute(series, cfg.step_s, co2_kg_per_kg_fuel=co2)
+
+
+def _json_value(value: Any) -> Any:
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_value(v) for k, v in value.items()}
+    return value
+
+
+def _write_report(out_dir: Path, series: dict, cfg: GraphConfig, title: str) -> Path | None:
+    try:
+        from raps_tools import engine, report
+    except ImportError as err:  # the report module is another part's; a run without it still counts
+        print(f"raps run: report not written: {err}", file=sys.stderr)
+        return None
+    co2 = engine.load_config(cfg.params_file).params["genset"].co2_per_fuel_kgpkg
+    return report.write_run_report(out_dir, series, co2_kg_per_kg_fuel=co2, config=cfg.params_file,
+                                   title=title)
+
+
+def main(args: argparse.Namespace) -> int:
+    """``raps run`` with the graph engine; returns the exit status (0, 1 on a fault, 128+N on a signal)."""
+    from raps_tools.cli import CommandError
+    from raps_tools import kpi
+
+    out_dir = Path(args.out) if args.out else \
+        Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
+    try:
+        cfg, mission = config_from_args(args, out_dir)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
+    if cfg.bag_dir.exists() and any(cfg.bag_dir.iterdir()):
+        raise CommandError(f"{cfg.bag_dir} already holds a recording; choose another --out")
+    print(f"mission {mission.name} at {mission.gradient_permille:g} permille, step {cfg.step_s:g} s, "
+          f"{len(cfg.namespaces)} vehicle(s), node graph{' (real time)' if cfg.realtime else ''}",
+          file=sys.stderr if args.json else sys.stdout, flush=True)
+    result = run_graph(cfg)
+    if result.status not in ("finished", "max_steps"):
+        print(f"raps run: {result.message}", file=sys.stderr)
+        print(f"raps run: bag with {max(result.steps_committed, 0)} complete step(s) closed at "
+              f"{cfg.bag_dir}; node logs in {cfg.log_dir}", file=sys.stderr)
+        return result.exit_code
+    all_kpis = {}
+    for ns in cfg.namespaces:
+        series, kpis = series_and_kpis(cfg, ns)
+        kpis["wall_time_s"] = result.wall_time_s
+        report_dir = out_dir if len(cfg.namespaces) == 1 else out_dir / ns.strip("/").replace("/", "_")
+        _write_report(report_dir, series, cfg, f"RAPS run report: {mission.name} (node graph{', ' + ns if ns else ''})")
+        all_kpis[ns] = kpis
+    first = all_kpis[cfg.namespaces[0]]
+    if len(cfg.namespaces) > 1:
+        for ns, kpis in all_kpis.items():
+            print(f"vehicle {ns}:")
+            kpi.print_summary(kpis, False)
+    else:
+        kpi.print_summary(first, False)
+    steps = result.steps_committed - 1
+    print(f"{steps} steps in {result.wall_time_s:.2f} s wall; bag {cfg.bag_dir}")
+    if args.json:
+        document = dict(first, bag=str(cfg.bag_dir))
+        if len(cfg.namespaces) > 1:
+            document["vehicles"] = {ns: dict(k) for ns, k in all_kpis.items()}
+        print(json.dumps(_json_value(document), sort_keys=True))
+    return 0
+
+
+def benchmark(mission: str = "shift_2h", step_s: float = 0.1, *, window: int = DEFAULT_WINDOW,
+              out_dir: str | Path | None = None) -> dict[str, Any]:
+    """The mission through the graph, recorded, timed; where the wall time goes, by phase."""
+    import tempfile
+    args = argparse.Namespace(mission=mission, gradient_permille=None, step_s=step_s, config=None,
+                              namespace=None, vehicles=1, realtime=False, out=None, json=False)
+    with tempfile.TemporaryDirectory(prefix="raps-bench-") as tmp:
+        cfg, m = config_from_args(args, Path(out_dir) if out_dir else Path(tmp), window=window)
+        result = run_graph(cfg)
+        if result.status != "finished":
+            raise RuntimeError(f"graph benchmark run failed: {result.message}")
+        read_start = time.perf_counter()
+        series, _ = series_and_kpis(cfg, cfg.namespaces[0])
+        read_s = time.perf_counter() - read_start
+    steps = result.steps_committed - 1
+    stepping = result.phases_s["stepping_s"]
+    sim = steps * step_s
+    return {"mission": m.name, "step_s": step_s, "window": window, "steps": steps, "sim_time_s": sim,
+            "wall_time_s": result.wall_time_s,
+            "steps_per_s": steps / stepping, "real_time_factor": sim / stepping,
+            "real_time_factor_end_to_end": sim / result.wall_time_s,
+            **result.phases_s, "read_back_and_kpis_s": read_s}

@@ -1,0 +1,104 @@
+"""Helpers shared by the node-graph tests (test_graph_*.py, test_nodes_standalone.py).
+
+Each graph test runs ``raps run`` (``python -m raps_tools.cli run``) as a child process in the built
+environment (``ros_helpers.built_environment``) on its own ROS_DOMAIN_ID, so tests of one session
+never hear each other's graphs. ``RAPS_TEST_ENV=current`` runs the children in the calling
+environment instead (a development tree without a colcon build, e.g. /tmp/probe_env.sh).
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Sequence
+
+import ros_helpers
+
+ROOT = Path(__file__).resolve().parent.parent
+SHORT_MISSION = """\
+mission:
+  name: short_test
+  description: "graph tests: one short run, one equipment movement, one work stop (~40 s)"
+  gradient_permille: 0.0
+  phases:
+    - {kind: traction, name: run, speed_mps: 2.5, distance_m: 30.0}
+    - {kind: equipment, name: deploy, duration_s: 10.0}
+    - {kind: work_stop, name: work, duration_s: 10.0}
+"""
+# Long enough to be killed or interrupted in the middle (minutes of wall time at full speed).
+LONG_MISSION = "shift_2h"
+
+
+def domain_id(test_index: int) -> str:
+    """A ROS domain in 101..200 from this process's pid, distinct per test of the module."""
+    return str(101 + (os.getpid() * 7 + test_index) % 100)
+
+
+def environment(test_index: int) -> dict[str, str]:
+    if os.environ.get("RAPS_TEST_ENV") == "current":
+        env = dict(os.environ)
+    else:
+        env = ros_helpers.built_environment()
+    env["PYTHONPATH"] = str(ROOT / "scripts") + os.pathsep + env.get("PYTHONPATH", "")
+    env["ROS_DOMAIN_ID"] = domain_id(test_index)
+    env["PYTHONUNBUFFERED"] = "1"
+    return env
+
+
+def write_mission(directory: Path, text: str = SHORT_MISSION) -> Path:
+    path = directory / "short_test.yaml"
+    path.write_text(text)
+    return path
+
+
+def raps_run_command(*args: str) -> list[str]:
+    return ["python", "-m", "raps_tools.cli", "run", *args]
+
+
+def run_raps(args: Sequence[str], test_index: int, timeout_s: float = 180.0
+             ) -> subprocess.CompletedProcess:
+    return ros_helpers.run(raps_run_command(*args), timeout_s, env=environment(test_index))
+
+
+def last_json(stdout: str) -> dict:
+    return json.loads(stdout.strip().splitlines()[-1])
+
+
+def child_pids(pid: int) -> dict[int, str]:
+    """Direct children of ``pid`` with their command lines (from /proc, no psutil)."""
+    children = {}
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            stat = (entry / "stat").read_text()
+            ppid = int(stat.rsplit(")", 1)[1].split()[1])
+            if ppid == pid:
+                children[int(entry.name)] = (entry / "cmdline").read_bytes().replace(b"\0", b" ").decode()
+        except (OSError, ValueError, IndexError):
+            continue
+    return children
+
+
+def wait_for_steps(bag_dir: Path, process: subprocess.Popen, min_bytes: int = 200_000,
+                   timeout_s: float = 120.0) -> None:
+    """Wait until the run has recorded a few thousand messages (the MCAP file grows on flushes)."""
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if process.poll() is not None:
+            raise AssertionError(f"raps run ended early with {process.returncode}: "
+                                 f"{process.stderr.read() if process.stderr else ''}")
+        files = list(bag_dir.glob("*.mcap")) if bag_dir.exists() else []
+        if files and files[0].stat().st_size >= min_bytes:
+            return
+        time.sleep(0.2)
+    raise AssertionError(f"no recording progress in {bag_dir} within {timeout_s} s")
+
+
+def node_pid(orchestrator_pid: int, executable: str) -> int:
+    for pid, command in child_pids(orchestrator_pid).items():
+        if executable in command:
+            return pid
+    raise AssertionError(f"no child process running {executable} under {orchestrator_pid}")

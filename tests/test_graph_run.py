@@ -1,0 +1,64 @@
+"""Issue 4: a graph run and an in-process run of the same mission agree (every KPI within 0.1 %)."""
+from __future__ import annotations
+
+import math
+
+import pytest
+
+import graph_testing as gt
+from raps_tools import bag_reader, engine
+
+GRADIENT_PERMILLE = 10.0
+
+
+@pytest.fixture(scope="module")
+def graph_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("graph_run")
+    mission = gt.write_mission(tmp)
+    out = tmp / "run"
+    completed = gt.run_raps(["--mission", str(mission), "--gradient-permille", str(GRADIENT_PERMILLE),
+                             "--out", str(out), "--json"], test_index=0)
+    assert completed.returncode == 0, completed.stderr
+    return mission, out, gt.last_json(completed.stdout)
+
+
+def test_graph_kpis_equal_inprocess_kpis(graph_run):
+    mission, _, graph = graph_run
+    _, inprocess = engine.run(str(mission), gradient_permille=GRADIENT_PERMILLE)
+    for key, value in inprocess.items():
+        if key == "wall_time_s":
+            continue
+        if value is None or (isinstance(value, float) and math.isnan(value)):
+            assert graph[key] is None, key
+        else:
+            assert graph[key] == pytest.approx(value, rel=1e-3, abs=1e-9), key
+
+
+def test_graph_run_writes_bag_and_report(graph_run):
+    _, out, graph = graph_run
+    assert graph["bag"] == str(out / "bag")
+    assert (out / "report.md").is_file()
+    series, meta = bag_reader.read_series(out / "bag")
+    assert series["mission_phase.finished"][-1] == 1.0
+    assert not series["mission_phase.finished"][:-1].any()
+    # Every node's status at 1 Hz of sim time, from t = 0 to the last whole second.
+    n_diagnostics = meta["message_counts"]["/diagnostics"]
+    assert n_diagnostics == 5 * (int(series["time_s"][-1]) + 1)
+    # /clock runs ahead of the recorded steps by a window (orchestrator.DEFAULT_WINDOW) and advances
+    # every window/2 steps; what lies beyond the last step is not recorded.
+    assert 0 < meta["message_counts"]["/clock"] <= len(series["time_s"])
+
+
+def test_battery_state_follows_ros_conventions(graph_run):
+    from rclpy.serialization import deserialize_message
+    from sensor_msgs.msg import BatteryState
+    _, out, _ = graph_run
+    messages = bag_reader.read_messages(out / "bag", ["/battery/state", "/battery/pack"])
+    states = [deserialize_message(m.data, BatteryState) for m in messages if m.topic == "/battery/state"]
+    series, _ = bag_reader.read_series(out / "bag")
+    assert len(states) == len(series["time_s"])
+    current = [s.current for s in states]
+    assert current == pytest.approx([-c for c in series["pack.current_a"]])
+    assert [s.percentage for s in states] == pytest.approx(list(series["pack.soc_estimated"]))
+    assert all(s.power_supply_technology == BatteryState.POWER_SUPPLY_TECHNOLOGY_LIFE and s.present
+               for s in states)

@@ -1,0 +1,26 @@
+"""Issue 4: `raps run --vehicles 3` records three namespaced vehicles, each equal to a single run."""
+from __future__ import annotations
+
+import pytest
+
+import graph_testing as gt
+from raps_tools import bag_reader, engine
+
+NAMESPACES = ["/fleet/vehicle_1", "/fleet/vehicle_2", "/fleet/vehicle_3"]
+
+
+def test_three_vehicles_each_equal_a_single_vehicle_run(tmp_path):
+    mission = gt.write_mission(tmp_path)
+    out = tmp_path / "run"
+    completed = gt.run_raps(["--mission", str(mission), "--vehicles", "3", "--namespace", "fleet",
+                             "--out", str(out), "--json"], test_index=20, timeout_s=300.0)
+    assert completed.returncode == 0, completed.stderr
+    document = gt.last_json(completed.stdout)
+    assert sorted(document["vehicles"]) == NAMESPACES
+    assert bag_reader.list_namespaces(out / "bag") == NAMESPACES
+    _, single = engine.run(str(mission))
+    for ns in NAMESPACES:
+        kpis = document["vehicles"][ns]
+        for key in ("energy_consumed_kwh", "energy_traction_kwh", "energy_regen_kwh", "soc_end",
+                    "soc_estimated_end", "sim_time_s", "peak_propulsion_efficiency"):
+            assert kpis[key] == pytest.approx(single[key], rel=1e-9, abs=1e-12), (ns, key)
