@@ -6,6 +6,7 @@ import math
 import pytest
 
 import graph_testing as gt
+import ros_helpers
 from raps_tools import bag_reader, engine
 
 GRADIENT_PERMILLE = 10.0
@@ -62,3 +63,62 @@ def test_battery_state_follows_ros_conventions(graph_run):
     assert [s.percentage for s in states] == pytest.approx(list(series["pack.soc_estimated"]))
     assert all(s.power_supply_technology == BatteryState.POWER_SUPPLY_TECHNOLOGY_LIFE and s.present
                for s in states)
+
+
+def _metadata_counts(bag_dir) -> dict[str, int]:
+    import yaml
+    info = yaml.safe_load((bag_dir / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    return {t["topic_metadata"]["name"]: t["message_count"] for t in info["topics_with_message_count"]}
+
+
+def test_graph_bag_opens_with_rosbags_and_every_message_deserializes(graph_run):
+    """Issue 4: an independent reader (rosbags, PyPI) opens the graph's bag; counts match metadata.yaml."""
+    from rosbags.rosbag2 import Reader
+    from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+    _, out, _ = graph_run
+    store = get_typestore(Stores.ROS2_JAZZY)
+    counts: dict[str, int] = {}
+    with Reader(out / "bag") as reader:
+        for connection in reader.connections:
+            if connection.msgtype.startswith("raps_msgs/"):
+                store.register(get_types_from_msg(connection.msgdef.data, connection.msgtype))
+        for connection, timestamp, raw in reader.messages():
+            msg = store.deserialize_cdr(raw, connection.msgtype)
+            stamp = msg.clock if connection.msgtype == "rosgraph_msgs/msg/Clock" else msg.header.stamp
+            assert stamp.sec * 1_000_000_000 + stamp.nanosec == timestamp, connection.topic
+            counts[connection.topic] = counts.get(connection.topic, 0) + 1
+    assert counts == _metadata_counts(out / "bag")
+    assert {"/odom", "/battery/state", "/diagnostics", "/clock", "/drive/state"} <= set(counts)
+
+
+def test_graph_bag_decodes_with_mcap_ros2(graph_run):
+    """Issue 4: the mcap-ros2-support decoder decodes every message of the graph's bag."""
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+    _, out, _ = graph_run
+    (mcap_file,) = (out / "bag").glob("*.mcap")
+    counts: dict[str, int] = {}
+    with open(mcap_file, "rb") as f:
+        reader = make_reader(f, decoder_factories=[DecoderFactory()])
+        assert reader.get_header().profile == "ros2"
+        for _, channel, message, decoded in reader.iter_decoded_messages():
+            assert decoded is not None
+            counts[channel.topic] = counts.get(channel.topic, 0) + 1
+    assert counts == _metadata_counts(out / "bag")
+
+
+def test_analyze_of_the_graph_bag_equals_the_run_summary(graph_run):
+    """Issue 5: `raps analyze BAG --json`, from the recording alone, gives the run's KPIs (0.1 %)."""
+    _, out, graph = graph_run
+    completed = ros_helpers.run(["python", "-m", "raps_tools.cli", "analyze", str(out / "bag"), "--json",
+                                 "--plots", str(out / "analysis")], 120.0, env=gt.environment(1))
+    assert completed.returncode == 0, completed.stderr
+    analysed = gt.last_json(completed.stdout)
+    for key, value in graph.items():
+        if key in ("wall_time_s", "bag"):
+            continue
+        if value is None:
+            assert analysed[key] is None, key
+        else:
+            assert analysed[key] == pytest.approx(value, rel=1e-3, abs=1e-9), key
+    assert sorted(p.name for p in (out / "analysis").glob("*.png"))
