@@ -122,3 +122,36 @@ def test_raps_run_inprocess_through_the_cli(tmp_path, capsys):
     # at -35 permille gravity alone accelerates faster than the reference (0.34 > 0.27 m/s2): no traction;
     # at the file's +10 the run would draw ~0.02 kWh
     assert kpis["energy_traction_kwh"] < 2e-3 and kpis["energy_regen_kwh"] > 0.0
+
+
+@pytest.mark.parametrize("chunk_rows", [1, 7, 100_000])
+def test_chunked_recording_equals_the_samples(config, monkeypatch, chunk_rows):
+    """The recorder converts every CHUNK_ROWS rows; any chunking gives the values the signals held."""
+    rows = []
+    original = engine.Recorder.flush
+
+    def keep(self):
+        rows.extend(self.rows)
+        original(self)
+
+    monkeypatch.setattr(engine.Recorder, "CHUNK_ROWS", chunk_rows)
+    monkeypatch.setattr(engine.Recorder, "flush", keep)
+    series, steps = engine.simulate(config, SHORT, 0.1)
+    assert len(rows) == steps + 1 == len(series["time_s"])
+    for column, name in enumerate(engine.ROW_SIGNALS):
+        for field in engine.SIGNALS[name].__dataclass_fields__:
+            values = [getattr(row[column], field) for row in rows]
+            if isinstance(values[0], str):
+                assert list(series[f"{name}.{field}"]) == values
+            else:
+                np.testing.assert_allclose(series[f"{name}.{field}"], np.array(values, dtype=float),
+                                           rtol=0.0, atol=0.0, err_msg=f"{name}.{field}")
+
+
+def test_record_false_keeps_the_first_and_last_sample(config):
+    full, steps = engine.simulate(config, SHORT, 0.1)
+    bare, bare_steps = engine.simulate(config, SHORT, 0.1, record=False)
+    assert bare_steps == steps
+    np.testing.assert_allclose(bare["time_s"], [0.0, steps * 0.1])
+    for key in ("pack.soc", "odometry.position_m", "chopper.energy_j"):
+        np.testing.assert_allclose(bare[key], full[key][[0, -1]], rtol=1e-12)

@@ -200,6 +200,12 @@ class BatteryPack:
         soc[0] = 0.005
         self.ocv_table_soc = soc
         self.ocv_table_v = np.array([zero_current_voltage_v(params, params.capacity_ah * (1.0 - s)) for s in soc])
+        # Memo of the last step length's gains and of the last capacity's eq. 9/10 coefficients: the
+        # hot loop asks for the same dt every step and for the same it_k in the limits of step k and
+        # the solve of step k+1. Pure functions of their argument, so the state stays caller-owned.
+        self._gains_memo = (math.nan, math.nan, math.nan)
+        self._rint = params.model == "rint"
+        self._coeff_memo = (math.nan, math.nan, math.nan, math.nan)
 
     def initial_state(self, soc: float | None = None) -> PackModelState:
         soc = self.params.initial_soc if soc is None else soc
@@ -217,8 +223,26 @@ class BatteryPack:
 
     def filter_gains(self, dt_s: float) -> tuple[float, float]:
         """Exact zero-order-hold discretisation of the i* low pass: i*_k = g i*_{k-1} + (1 - g) i_k."""
-        g = math.exp(-dt_s / self.params.filter_time_constant_s)
-        return g, 1.0 - g
+        memo_dt, g, b = self._gains_memo
+        if dt_s != memo_dt:
+            g = math.exp(-dt_s / self.params.filter_time_constant_s)
+            b = 1.0 - g
+            self._gains_memo = (dt_s, g, b)
+        return g, b
+
+    def _coefficients(self, discharged_ah: float) -> tuple[float, float, float]:
+        """(eq. 9 at i* = 0, K Q/(Q - it), K Q/(it + 0.1 Q)) at ``discharged_ah``; as the module functions."""
+        memo_it, v0, c_discharge, c_charge = self._coeff_memo
+        if discharged_ah != memo_it:
+            p = self.params
+            q = p.capacity_ah
+            # Same operations in the same order as zero_current_voltage_v / polarisation_coefficient_ohm,
+            # so the memo is bit-identical to them.
+            c_discharge = p.k_ohm * q / (q - discharged_ah)
+            c_charge = p.k_ohm * q / (discharged_ah + 0.1 * q)
+            v0 = p.e0_v - c_discharge * discharged_ah + p.a_v * math.exp(-p.b_per_ah * discharged_ah)
+            self._coeff_memo = (discharged_ah, v0, c_discharge, c_charge)
+        return v0, c_discharge, c_charge
 
     def linearised_terminal(self, state: PackModelState, dt_s: float,
                             discharging: bool) -> tuple[float, float, float]:
@@ -231,9 +255,22 @@ class BatteryPack:
         if p.model == "rint":
             return self.ocv_v(self.soc(state)), 0.0, p.internal_resistance_ohm
         g, b = self.filter_gains(dt_s)
-        c_pol = polarisation_coefficient_ohm(p, state.discharged_ah, 1.0 if discharging else -1.0)
-        e_c = zero_current_voltage_v(p, state.discharged_ah) - c_pol * g * state.filtered_current_a
-        return e_c, c_pol * b, p.internal_resistance_ohm
+        v0, c_discharge, c_charge = self._coefficients(state.discharged_ah)
+        c_pol = c_discharge if discharging else c_charge
+        return v0 - c_pol * g * state.filtered_current_a, c_pol * b, p.internal_resistance_ohm
+
+    def linearised_branches(self, state: PackModelState, dt_s: float) -> tuple[tuple[float, float, float],
+                                                                               tuple[float, float, float]]:
+        """:meth:`linearised_terminal` of the charge (eq. 10) and discharge (eq. 9) branch, in that order."""
+        p = self.params
+        if p.model == "rint":
+            branch = (self.ocv_v(self.soc(state)), 0.0, p.internal_resistance_ohm)
+            return branch, branch
+        g, b = self.filter_gains(dt_s)
+        v0, c_discharge, c_charge = self._coefficients(state.discharged_ah)
+        f = state.filtered_current_a
+        r = p.internal_resistance_ohm
+        return (v0 - c_charge * g * f, c_charge * b, r), (v0 - c_discharge * g * f, c_discharge * b, r)
 
     def solve(self, state: PackModelState, power_w: float, dt_s: float) -> StepSolution:
         """Current that delivers terminal ``power_w`` [W, + discharge] for ``dt_s`` (eq. 3-38 smaller root).
@@ -241,21 +278,27 @@ class BatteryPack:
         The voltage is taken at the step's start capacity it_{k-1} and its end filtered current i*_k:
         explicit in it (moves ~0.05 % SOC per second at 200 A), exact in i*, so P = V I is a quadratic.
         """
+        current, terminal, source, served = self.solve_values(state, power_w, dt_s)
+        return StepSolution(current_a=current, terminal_voltage_v=terminal, source_voltage_v=source,
+                            power_w=terminal * current, unserved_power_w=power_w - served)
+
+    def solve_values(self, state: PackModelState, power_w: float,
+                     dt_s: float) -> tuple[float, float, float, float]:
+        """:meth:`solve` as (current, terminal voltage, source voltage, served power): no object per step."""
         g, b = self.filter_gains(dt_s)
-        current_guess = power_w / self.params.nominal_voltage_v
-        discharging = g * state.filtered_current_a + b * current_guess >= 0.0
+        start = g * state.filtered_current_a
+        discharging = start + b * (power_w / self.params.nominal_voltage_v) >= 0.0
+        branches = self.linearised_branches(state, dt_s)
         for _ in range(2):
-            e_c, r_pol, r = self.linearised_terminal(state, dt_s, discharging)
+            e_c, r_pol, r = branches[discharging]
             current, served = current_for_power(e_c, r_pol + r, power_w)
             # The branch follows the sign of i* at the end of the step; both branches meet at i* = 0,
             # so a flip at the boundary changes nothing but the side we evaluate on.
-            if self.params.model == "rint" or (g * state.filtered_current_a + b * current >= 0.0) == discharging:
+            if self._rint or (start + b * current >= 0.0) == discharging:
                 break
             discharging = not discharging
         source = e_c - r_pol * current
-        terminal = source - r * current
-        return StepSolution(current_a=current, terminal_voltage_v=terminal, source_voltage_v=source,
-                            power_w=terminal * current, unserved_power_w=power_w - served)
+        return current, source - r * current, source, served
 
     def advance(self, state: PackModelState, current_a: float, dt_s: float) -> PackModelState:
         """Integrate eq. 11 and the i* filter over ``dt_s`` at constant ``current_a``."""

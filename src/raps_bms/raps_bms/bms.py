@@ -22,6 +22,10 @@ from raps_plant import signals
 from raps_plant.parameters import param, validate
 
 
+# Sensor-noise steps drawn per generator (see Bms.noise): 4096 steps = 6.8 min at 0.1 s.
+NOISE_BLOCK_STEPS = 4096
+
+
 def battery_state_current_a(pack_current_a: float) -> float:
     """PackState current (+ discharge) to sensor_msgs/BatteryState current (negative when discharging)."""
     return -pack_current_a
@@ -88,6 +92,9 @@ class Bms:
             bias_walk_std_a_per_sqrt_s=bms.ekf_bias_walk_std_a_per_sqrt_s,
             voltage_model_std_v=bms.ekf_voltage_model_std_v)
         self._charge_voltage_v = min(bms.charge_voltage_limit_v, battery.max_voltage_v)
+        self._capacity_ah = battery.capacity_ah
+        self._capacity_c = battery.capacity_c
+        self._noise_block: tuple[int, list[float], list[float]] = (-1, [], [])
 
     # -- state and output -------------------------------------------------------------------------
     def initial_state(self) -> BmsState:
@@ -119,27 +126,34 @@ class Bms:
             rejected = -demand + request
         else:
             request = 0.0
-        sol = self.pack.solve(state.pack, request, dt_s)
+        current, terminal, source, served = self.pack.solve_values(state.pack, request, dt_s)
         # Only a discharge can be unreachable (beyond E^2/(4R)); a charge always has a real root.
-        unserved += sol.unserved_power_w
-        pack = self.pack.advance(state.pack, sol.current_a, dt_s)
+        unserved += request - served
+        pack = self.pack.advance(state.pack, current, dt_s)
 
-        loss = self.battery_params.internal_resistance_ohm * sol.current_a ** 2
+        loss = self.battery_params.internal_resistance_ohm * current ** 2
         step_index = state.step_index + 1
-        current_m, voltage_m = self._measure(step_index, sol.current_a, sol.terminal_voltage_v)
+        current_m, voltage_m = self._measure(step_index, current, terminal)
         estimator = self.estimator.step(state.estimator, current_m, voltage_m, dt_s)
-        peak_budget = self._peak_budget_s(state.peak_budget_s, sol.current_a, dt_s)
+        peak_budget = self._peak_budget_s(state.peak_budget_s, current, dt_s)
         charge_limit, discharge_limit = self.power_limits_w(pack, peak_budget, dt_s)
+        power = terminal * current
         new_state = BmsState(
             pack=pack, estimator=estimator, step_index=step_index, horizon_s=dt_s, peak_budget_s=peak_budget,
             charge_power_limit_w=charge_limit, discharge_power_limit_w=discharge_limit,
-            energy_out_j=state.energy_out_j + max(sol.power_w, 0.0) * dt_s,
-            energy_in_j=state.energy_in_j + max(-sol.power_w, 0.0) * dt_s,
-            source_energy_out_j=state.source_energy_out_j + sol.source_voltage_v * sol.current_a * dt_s,
+            energy_out_j=state.energy_out_j + max(power, 0.0) * dt_s,
+            energy_in_j=state.energy_in_j + max(-power, 0.0) * dt_s,
+            source_energy_out_j=state.source_energy_out_j + source * current * dt_s,
             loss_energy_j=state.loss_energy_j + loss * dt_s)
-        out = self._output(new_state, voltage=sol.terminal_voltage_v, ocv=sol.source_voltage_v,
-                           current=sol.current_a, demand=demand, rejected=rejected, unserved=unserved,
-                           loss=loss, current_m=current_m, voltage_m=voltage_m)
+        soc = 1.0 - pack.discharged_ah / self._capacity_ah
+        est_soc = estimator.soc
+        out = signals.PackState(
+            voltage_v=terminal, ocv_v=source, current_a=current, power_w=power, bus_demand_w=demand,
+            rejected_power_w=rejected, unserved_power_w=unserved, soc=soc, soc_estimated=est_soc,
+            soc_error=est_soc - soc, soc_estimate_std=estimator.soc_std, current_measured_a=current_m,
+            voltage_measured_v=voltage_m, charge_power_limit_w=charge_limit,
+            discharge_power_limit_w=discharge_limit, loss_w=loss, energy_out_j=new_state.energy_out_j,
+            energy_in_j=new_state.energy_in_j)
         return new_state, out
 
     # -- limits -----------------------------------------------------------------------------------
@@ -159,43 +173,70 @@ class Bms:
     def power_limits_w(self, pack: PackModelState, peak_budget_s: float, horizon_s: float) -> tuple[float, float]:
         """(charge, discharge) terminal power limits [W] for a step of ``horizon_s`` from ``pack``."""
         b, m = self.battery_params, self.params
-        soc = self.pack.soc(pack)
+        soc = 1.0 - pack.discharged_ah / b.capacity_ah
         i_limit = self.current_limit_a(peak_budget_s, horizon_s)
-        coulomb_per_step = horizon_s / b.capacity_c
+        coulomb_per_step = horizon_s / self._capacity_c
 
         g, b_gain = self.pack.filter_gains(horizon_s)
-        discharge = self._limit_power_w(pack, horizon_s, g, b_gain, +1.0, [
-            i_limit, max(soc - m.soc_min, 0.0) / coulomb_per_step], b.min_voltage_v)
-        charge = self._limit_power_w(pack, horizon_s, g, b_gain, -1.0, [
-            i_limit, max(m.soc_max - soc, 0.0) / coulomb_per_step], self._charge_voltage_v)
+        start = g * pack.filtered_current_a
+        # (E_c, R_pol, R) of the eq. 10 (charge) and eq. 9 (discharge) branches, shared by both limits.
+        branches = self.pack.linearised_branches(pack, horizon_s)
+        discharge = self._limit_power_w(branches, start, b_gain, +1.0,
+                                        min(i_limit, max(soc - m.soc_min, 0.0) / coulomb_per_step),
+                                        b.min_voltage_v)
+        charge = self._limit_power_w(branches, start, b_gain, -1.0,
+                                     min(i_limit, max(m.soc_max - soc, 0.0) / coulomb_per_step),
+                                     self._charge_voltage_v)
         return charge, discharge
 
-    def _limit_power_w(self, pack: PackModelState, horizon_s: float, g: float, b_gain: float, sign: float,
-                       current_caps_a: list[float], voltage_bound_v: float) -> float:
-        """Largest terminal power magnitude in direction ``sign`` (+1 discharge) within the caps."""
+    @staticmethod
+    def _limit_power_w(branches: tuple[tuple[float, float, float], tuple[float, float, float]],
+                       filtered_start_a: float, b_gain: float, sign: float, current_cap_a: float,
+                       voltage_bound_v: float) -> float:
+        """Largest terminal power magnitude in direction ``sign`` (+1 discharge) within the current cap.
+
+        ``filtered_start_a`` is g i*_{k-1}: i* at the end of the step is that plus (1 - g) I.
+        """
         # The eq. 9/10 branch of the coming step is the sign of i* at its end; try the direction's own
         # branch first and switch if the filtered current would not have crossed zero yet.
         discharging = sign > 0.0
         for _ in range(2):
-            e_c, r_pol, r = self.pack.linearised_terminal(pack, horizon_s, discharging)
+            e_c, r_pol, r = branches[discharging]
             r_tot = r_pol + r
-            voltage_cap = max(sign * (e_c - voltage_bound_v), 0.0) / r_tot
-            # On discharge, beyond E/(2R) more current gives less power (eq. 3-38 has no root past it).
-            caps = current_caps_a + [voltage_cap] + ([e_c / (2.0 * r_tot)] if sign > 0.0 else [])
-            current = sign * min(caps)
-            if (g * pack.filtered_current_a + b_gain * current >= 0.0) == discharging:
+            cap = min(current_cap_a, max(sign * (e_c - voltage_bound_v), 0.0) / r_tot)
+            if sign > 0.0:
+                # On discharge, beyond E/(2R) more current gives less power (eq. 3-38 has no root past it).
+                cap = min(cap, e_c / (2.0 * r_tot))
+            current = sign * cap
+            if (filtered_start_a + b_gain * current >= 0.0) == discharging:
                 break
             discharging = not discharging
         return max(sign * (e_c * current - r_tot * current * current), 0.0)
 
     # -- sensors and output -----------------------------------------------------------------------
+    def noise(self, step_index: int) -> tuple[float, float]:
+        """Standard normal (current, voltage) sensor noise of step ``step_index``: a function of (seed, step).
+
+        Drawn in blocks of NOISE_BLOCK_STEPS steps: block n is standard_normal((2, NOISE_BLOCK_STEPS))
+        of SeedSequence((seed, n)), row 0 current, row 1 voltage. Any state replays the same noise (in
+        process, in a node, after a restart), and a generator is built once per block instead of once
+        per step (~20 us each).
+        """
+        block, offset = divmod(step_index, NOISE_BLOCK_STEPS)
+        cached, current_noise, voltage_noise = self._noise_block
+        if block != cached:
+            rng = np.random.default_rng((self.params.seed, block))
+            # Two flat lists: a float out of a list is the cheapest per-step read.
+            current_noise, voltage_noise = rng.standard_normal((2, NOISE_BLOCK_STEPS)).tolist()
+            self._noise_block = (block, current_noise, voltage_noise)
+        return current_noise[offset], voltage_noise[offset]
+
     def _measure(self, step_index: int, current_a: float, voltage_v: float) -> tuple[float, float]:
-        """Measured current and voltage: counter-based RNG, so a state replays the same noise."""
-        rng = np.random.Generator(np.random.Philox(key=self.params.seed, counter=step_index))
-        n_i, n_v = rng.standard_normal(2)
+        """Measured current and voltage from the true ones: offset plus the noise of ``step_index``."""
+        n_i, n_v = self.noise(step_index)
         m = self.params
-        return (float(current_a + m.current_bias_a + m.current_noise_std_a * n_i),
-                float(voltage_v + m.voltage_noise_std_v * n_v))
+        return (current_a + m.current_bias_a + m.current_noise_std_a * n_i,
+                voltage_v + m.voltage_noise_std_v * n_v)
 
     def _output(self, state: BmsState, *, voltage: float, ocv: float, current: float, demand: float,
                 rejected: float, unserved: float, loss: float, current_m: float,

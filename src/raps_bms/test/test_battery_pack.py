@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from raps_bms.battery_pack import (BatteryPack, BatteryParams, current_for_power, eq6_terminal_voltage_v,
-                                   eq7_open_circuit_voltage_v, rint_current_roots, source_voltage_v,
-                                   zero_current_voltage_v)
+                                   eq7_open_circuit_voltage_v, polarisation_coefficient_ohm,
+                                   rint_current_roots, source_voltage_v, zero_current_voltage_v)
 
 P = BatteryParams()
 Q = P.capacity_ah
@@ -174,3 +174,17 @@ def test_solve_meets_power_and_energy_identity(model, power_w):
 def test_bad_params_name_field_value_range(changes, match):
     with pytest.raises(ValueError, match=match):
         BatteryParams(**changes)
+
+
+def test_memoised_gains_and_coefficients_equal_the_equations():
+    """The per-dt and per-it memos must return what the equations give, whatever came before."""
+    p = BatteryParams()
+    pack = BatteryPack(p)
+    for dt in (0.1, 0.5, 0.1, 1.0):
+        g, b = pack.filter_gains(dt)
+        assert (g, b) == pytest.approx((math.exp(-dt / p.filter_time_constant_s),
+                                        1.0 - math.exp(-dt / p.filter_time_constant_s)), rel=1e-15)
+    for it in (0.0, 52.5, 52.5, 90.0, 3.0):
+        expected = (zero_current_voltage_v(p, it), polarisation_coefficient_ohm(p, it, 1.0),
+                    polarisation_coefficient_ohm(p, it, -1.0))
+        assert pack._coefficients(it) == pytest.approx(expected, rel=1e-15)

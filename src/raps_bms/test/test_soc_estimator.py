@@ -3,7 +3,7 @@ import numpy as np
 import pytest
 
 from raps_bms.battery_pack import BatteryParams
-from raps_bms.bms import Bms, BmsParams
+from raps_bms.bms import NOISE_BLOCK_STEPS, Bms, BmsParams
 from raps_plant import signals
 
 FLOW = signals.PowerFlow()
@@ -28,8 +28,8 @@ def test_ekf_converges_from_offset_start(model):
     """Start 5 % low, exact sensor offset 0: within the 2 h shift the error falls below 1 %.
 
     Slow by nature: the LiFePO4 plateau gives ~6-30 V per unit SOC, so each 0.5 V reading (read
-    through a 3 V model-error allowance) tells little; measured (seed 2026) RMS after 10 min is
-    0.8 % (Li-ion) / 1.5 % (Rint), end error 0.2 % / 0.7 %.
+    through a 3 V model-error allowance) tells little; measured (seed 2026, block noise) RMS after
+    10 min is 0.8 % (Li-ion) / 1.5 % (Rint), end error 0.3 % / 0.9 %.
     """
     bms = Bms(BatteryParams(model=model), BmsParams(initial_soc_error=-0.05, current_bias_a=0.0))
     errors, coulomb_errors, stds, _ = shift(bms, 7200)
@@ -46,7 +46,8 @@ def test_ekf_converges_from_offset_start(model):
 def test_bias_coulomb_counter_drifts_ekf_stays_bounded(model):
     """3 A sensor offset over a 2 h shift: the counter drifts 3 A * 2 h / 105 Ah = 5.7 % on top of its
     initial -5 %; the EKF's RMS error after the first 10 min stays below 2 % (max below 3 %).
-    Measured (seed 2026): RMS 1.35 % / 1.31 %, max 2.0 % / 2.2 % (Li-ion / Rint), end 0.7 % / 0.6 %."""
+    Measured (seed 2026, block noise): RMS 1.56 % / 1.26 %, max 2.2 % / 1.9 % (Li-ion / Rint), end
+    0.85 % / 0.6 %."""
     bias = 3.0
     bms = Bms(BatteryParams(model=model), BmsParams(initial_soc_error=-0.05, current_bias_a=bias))
     errors, coulomb_errors, _, out = shift(bms, 7200)
@@ -81,3 +82,55 @@ def test_noise_is_reproducible_by_seed():
 
     assert first_measurement(7) == first_measurement(7)
     assert first_measurement(7) != first_measurement(8)
+
+
+def test_noise_is_a_function_of_seed_and_step_only():
+    """The graph node and the in-process engine build their own Bms: any (seed, step) must give the
+    same noise whatever was asked before, across block boundaries too."""
+    n = NOISE_BLOCK_STEPS
+    steps = [0, 1, n - 1, n, n + 1, 5 * n + 17, 3]
+    forward, backward = Bms(BatteryParams(), BmsParams()), Bms(BatteryParams(), BmsParams())
+    first = [forward.noise(k) for k in steps]
+    assert [backward.noise(k) for k in reversed(steps)] == first[::-1]
+    assert len(set(first)) == len(steps)
+    assert Bms(BatteryParams(), BmsParams(seed=7)).noise(5) != first[5]
+
+
+def test_noise_is_standard_normal_and_uncorrelated_across_blocks():
+    bms = Bms(BatteryParams(), BmsParams())
+    draws = np.array([bms.noise(k) for k in range(3 * NOISE_BLOCK_STEPS)])
+    assert np.mean(draws, axis=0) == pytest.approx([0.0, 0.0], abs=0.05)
+    assert np.std(draws, axis=0) == pytest.approx([1.0, 1.0], rel=0.05)
+    # Current and voltage noise independent; consecutive blocks not shifted copies of each other.
+    assert abs(np.corrcoef(draws[:, 0], draws[:, 1])[0, 1]) < 0.05
+    a, b = draws[:NOISE_BLOCK_STEPS, 0], draws[NOISE_BLOCK_STEPS:2 * NOISE_BLOCK_STEPS, 0]
+    for lag in range(-2, 3):
+        assert abs(np.corrcoef(a[max(lag, 0):len(a) + min(lag, 0)],
+                               b[max(-lag, 0):len(b) + min(-lag, 0)])[0, 1]) < 0.06
+
+
+@pytest.mark.parametrize("soc", [0.01, 0.2, 0.5, 0.9, 0.99, 0.999])
+@pytest.mark.parametrize("current_measured_a, filtered_prev_a", [(150.0, 100.0), (-80.0, -40.0), (0.3, 0.0),
+                                                                 (-20.0, 60.0)])
+@pytest.mark.parametrize("dt_s", [0.1, 1.0])
+def test_analytic_measurement_matches_central_differences(soc, current_measured_a, filtered_prev_a, dt_s):
+    """The Li-ion EKF uses analytic dV/dSOC and dV/db; they must agree with differences of the pack's
+    own terminal voltage (to the 1e-4 SOC probe's truncation error in the exponential zone)."""
+    bms = Bms(BatteryParams(), BmsParams())
+    est = bms.estimator
+    args = (soc, 1.0, current_measured_a, filtered_prev_a, dt_s)
+    h, h_s, h_b = est._measurement_analytic(*args)
+    h_fd, h_s_fd, h_b_fd = est._measurement_difference(*args)
+    assert h == pytest.approx(h_fd, rel=1e-12)
+    assert h_s == pytest.approx(h_s_fd, rel=2e-4)
+    assert h_b == pytest.approx(h_b_fd, rel=1e-9)
+
+
+def test_analytic_soc_slope_at_full_charge_is_the_left_derivative():
+    """At SOC 1 the old central difference was one-sided over 1e-4 SOC, 0.5 % off in the exponential
+    zone (B Q 1e-4 / 2 = 0.5 %); the analytic slope is the exact left derivative."""
+    est = Bms(BatteryParams(), BmsParams()).estimator
+    _, h_s, _ = est._measurement_analytic(1.0, 1.0, 40.0, 30.0, 0.1)
+    probe = 1e-8
+    left = (est._voltage(1.0, 1.0, 40.0, 30.0, 0.1) - est._voltage(1.0 - probe, 1.0, 40.0, 30.0, 0.1)) / probe
+    assert h_s == pytest.approx(left, rel=1e-5)

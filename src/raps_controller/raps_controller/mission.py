@@ -11,8 +11,9 @@ Standing phases may override the equipment power of their kind (``equipment_powe
 the defaults of the ``loads`` section apply (see :mod:`raps_controller.loads`).
 
 The built-in missions live as YAML in ``config/missions/`` (read by the engine and the nodes
-alike); the format is documented in ``docs/missions.md``. A phase list may contain
-``{repeat: N, phases: [...]}`` blocks, expanded here into the flat sequence.
+alike; installed to ``share/raps_controller/config/missions``, see :func:`missions_dir`); the
+format is documented in ``docs/missions.md``. A phase list may contain ``{repeat: N, phases: [...]}``
+blocks, expanded here into the flat sequence.
 """
 from __future__ import annotations
 
@@ -28,7 +29,9 @@ KIND_EQUIPMENT = "equipment"
 KIND_WORK_STOP = "work_stop"
 KINDS = (KIND_TRACTION, KIND_EQUIPMENT, KIND_WORK_STOP)
 
+# The source tree's copy; an installed package reads share/raps_controller/config/missions (missions_dir).
 MISSIONS_DIR = Path(__file__).resolve().parent.parent / "config" / "missions"
+PACKAGE_NAME = "raps_controller"
 DEFAULT_MISSION = "work_cycle_40min"
 
 _PHASE_FIELDS = {
@@ -188,8 +191,24 @@ def load_mission(path: str | Path) -> Mission:
     return mission_from_mapping(document, str(path))
 
 
+def missions_dir() -> Path:
+    """Folder of the built-in missions: the installed share folder when ament_index finds the package
+    (ros2_ws/install: the module then lives in site-packages, away from config/), else the source tree."""
+    try:
+        from ament_index_python.packages import PackageNotFoundError, get_package_share_directory
+    except ImportError:  # a plain Python environment without ROS
+        return MISSIONS_DIR
+    try:
+        installed = Path(get_package_share_directory(PACKAGE_NAME)) / "config" / "missions"
+    except (PackageNotFoundError, OSError):
+        # Not installed in the sourced workspace, or no workspace sourced (OSError: AMENT_PREFIX_PATH
+        # unset): a run from the source tree (tests, raps_tools).
+        return MISSIONS_DIR
+    return installed if installed.is_dir() else MISSIONS_DIR
+
+
 def builtin_names() -> list[str]:
-    return sorted(p.stem for p in MISSIONS_DIR.glob("*.yaml"))
+    return sorted(p.stem for p in missions_dir().glob("*.yaml"))
 
 
 def resolve_mission(name_or_file: str | None) -> Mission:
@@ -198,7 +217,7 @@ def resolve_mission(name_or_file: str | None) -> Mission:
     candidate = Path(key)
     if candidate.suffix in (".yaml", ".yml") or candidate.exists():
         return load_mission(candidate)
-    builtin = MISSIONS_DIR / f"{key}.yaml"
+    builtin = missions_dir() / f"{key}.yaml"
     if not builtin.exists():
         raise ValueError(f"unknown mission {key!r}: not a file and not one of {', '.join(builtin_names())}")
     return load_mission(builtin)
@@ -232,4 +251,17 @@ def speed_reference_mps(elapsed_s: float, profile: Sequence[float], accel_mps2: 
         return v
     if elapsed_s < t_stop:
         return decel_mps2 * (t_stop - elapsed_s)
+    return 0.0
+
+
+def accel_reference_mps2(elapsed_s: float, profile: Sequence[float], accel_mps2: float,
+                         decel_mps2: float) -> float:
+    """Acceleration of the speed reference at ``elapsed_s``: the slope of :func:`speed_reference_mps`."""
+    t_accel, t_cruise, t_stop, _ = profile
+    if elapsed_s <= t_accel:
+        return accel_mps2
+    if elapsed_s <= t_cruise:
+        return 0.0
+    if elapsed_s < t_stop:
+        return -decel_mps2
     return 0.0

@@ -40,6 +40,7 @@ estimated SOC (what a real controller sees):
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -49,7 +50,7 @@ from raps_plant.parameters import param, validate
 
 from raps_controller.loads import Loads
 from raps_controller.mission import (KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission,
-                                     traction_profile_s)
+                                     accel_reference_mps2, speed_reference_mps, traction_profile_s)
 
 _KIND_CODE = {KIND_TRACTION: signals.MissionPhase.KIND_TRACTION,
               KIND_EQUIPMENT: signals.MissionPhase.KIND_EQUIPMENT,
@@ -155,8 +156,18 @@ class EnergySupervisor:
         self._profiles = tuple(traction_profile_s(ph, params.accel_mps2, params.decel_mps2)
                                if ph.kind == KIND_TRACTION else None for ph in mission.phases)
         self._equipment_w = tuple(loads.equipment_power_w(ph) for ph in mission.phases)
-        # Everything of a MissionPhase but its clock, built once per phase (the step is the hot loop).
-        self._phase_kwargs = tuple(self._phase_fields(i) for i in range(self._count + 1))
+        self._aux_w = loads.aux_power_w
+        # Everything of a MissionPhase but its clock, built once per phase (the step is the hot loop):
+        # the fields before and after elapsed_s, in the dataclass's order, so no kwargs are merged.
+        names = [f.name for f in dataclasses.fields(signals.MissionPhase)]
+        cut = names.index("elapsed_s")
+        self._phase_args = tuple((tuple(kw[n] for n in names[:cut]), tuple(kw[n] for n in names[cut + 1:]))
+                                 for kw in map(self._phase_fields, range(self._count + 1)))
+        self._stop_eps = tuple(None if prof is None else prof[2] * (1.0 - _TIME_EPS) for prof in self._profiles)
+        self._timed_eps = tuple(ph.duration_s * (1.0 - _TIME_EPS) if prof is None else None
+                                for ph, prof in zip(mission.phases, self._profiles))
+        # Grade and rolling resistance as motor torque for the last gradient seen (constant on a track).
+        self._resist_memo = (math.nan, 0.0)
         if params.genset_power_w > genset.max_power_w:
             raise ValueError(f"supervisor.genset_power_w = {params.genset_power_w} exceeds the genset rating "
                              f"genset.rated_power_w = {genset.max_power_w}")
@@ -165,32 +176,6 @@ class EnergySupervisor:
         self._chopper_peak_a = chopper.params.peak_current_a
 
     # -- mission bookkeeping -------------------------------------------------------------------
-
-    def _phase_done(self, index: int, elapsed_s: float, speed_mps: float) -> bool:
-        phase = self.mission.phases[index]
-        profile = self._profiles[index]
-        if profile is None:
-            return elapsed_s >= phase.duration_s * (1.0 - _TIME_EPS)
-        t_stop = profile[2]
-        if elapsed_s < t_stop * (1.0 - _TIME_EPS):
-            return False
-        return (abs(speed_mps) <= self.params.stop_speed_mps
-                or elapsed_s >= t_stop + self.params.stop_timeout_s)
-
-    def _reference(self, index: int, elapsed_s: float) -> tuple[float, float, bool]:
-        """(v_ref, a_ref, run): ``run`` False once the reference has come to rest (hold instead)."""
-        profile = self._profiles[index] if index < self._count else None
-        if profile is None:
-            return 0.0, 0.0, False
-        t_accel, t_cruise, t_stop, v_peak = profile
-        a, d = self.params.accel_mps2, self.params.decel_mps2
-        if elapsed_s <= t_accel:
-            return a * elapsed_s, a, True
-        if elapsed_s <= t_cruise:
-            return v_peak, 0.0, True
-        if elapsed_s < t_stop:
-            return d * (t_stop - elapsed_s), -d, True
-        return 0.0, 0.0, False
 
     def _phase_fields(self, index: int) -> dict:
         m = self.mission
@@ -209,7 +194,19 @@ class EnergySupervisor:
 
     def phase_signal(self, index: int, elapsed_s: float) -> signals.MissionPhase:
         """MissionPhase of phase ``index`` (``count`` = done) at ``elapsed_s`` into it."""
-        return signals.MissionPhase(elapsed_s=elapsed_s, **self._phase_kwargs[min(index, self._count)])
+        head, tail = self._phase_args[min(index, self._count)]
+        return signals.MissionPhase(*head, elapsed_s, *tail)
+
+    def _resist_nm(self, gradient_permille: float) -> float:
+        """Feed-forward motor torque of grade and rolling resistance at ``gradient_permille``."""
+        memo_gradient, torque = self._resist_memo
+        if gradient_permille != memo_gradient:
+            c = self.plant
+            theta = math.atan(gradient_permille * 1e-3)
+            resist_n = c.weight_n * (c.rolling_coeff * math.cos(theta) + math.sin(theta))
+            torque = self._ff_resist * resist_n * c.newton_to_nm
+            self._resist_memo = (gradient_permille, torque)
+        return torque
 
     # -- component interface -------------------------------------------------------------------
 
@@ -234,32 +231,41 @@ class EnergySupervisor:
         c = self.plant
         speed = odometry.speed_mps
         index, elapsed = state.phase_index, state.elapsed_s
-        if index < self._count and self._phase_done(index, elapsed, speed):
-            index += 1
-            elapsed = 0.0
+        count = self._count
+        if index < count:
+            # A timed phase ends on its clock, a traction phase at standstill after its reference stopped.
+            t_stop = self._stop_eps[index]
+            if t_stop is None:
+                done = elapsed >= self._timed_eps[index]
+            else:
+                done = elapsed >= t_stop and (abs(speed) <= p.stop_speed_mps
+                                              or elapsed >= self._profiles[index][2] + p.stop_timeout_s)
+            if done:
+                index += 1
+                elapsed = 0.0
         elapsed += dt_s
         soc = pack.soc_estimated
 
-        v_ref = self._reference(index, elapsed)[0]
-        # Hold as soon as the reference is at rest when this command takes effect (t_{k+1}).
-        run = self._reference(index, elapsed + dt_s)[2]
+        profile = self._profiles[index] if index < count else None
         integral = state.integral_nm
-        if run:
+        # Hold as soon as the reference is at rest when this command takes effect (t_{k+1}).
+        if profile is not None and elapsed + dt_s < profile[2]:
+            a, d = p.accel_mps2, p.decel_mps2
+            v_ref = speed_reference_mps(elapsed, profile, a, d)
             # Compare like with like: the measured speed is stamped t_{k-1}. The torque sent now acts
             # on the vehicle over (t_{k+1}, t_{k+2}] (drive, then vehicle), so the feed-forward
             # takes the reference acceleration of that interval.
-            error = self._reference(index, elapsed - dt_s)[0] - speed
-            a_ref = self._reference(index, elapsed + 1.5 * dt_s)[1]
-            theta = math.atan(odometry.gradient_permille * 1e-3)
-            resist_n = c.weight_n * (c.rolling_coeff * math.cos(theta) + math.sin(theta))
+            error = speed_reference_mps(elapsed - dt_s, profile, a, d) - speed
+            a_ref = accel_reference_mps2(elapsed + 1.5 * dt_s, profile, a, d)
             feedforward = (self._ff_accel_nm_per_mps2 * a_ref
-                           + self._ff_resist * resist_n * c.newton_to_nm)
+                           + self._resist_nm(odometry.gradient_permille))
             step_integral = self.ki_nm_per_m * error * dt_s
             unclipped = feedforward + self.kp_nm_per_mps * error + integral + step_integral
             torque = min(max(unclipped, -c.max_torque_nm), c.max_torque_nm)
             if torque == unclipped or (unclipped > 0.0) != (error > 0.0):
                 integral += step_integral
         else:
+            v_ref = 0.0 if profile is None else speed_reference_mps(elapsed, profile, p.accel_mps2, p.decel_mps2)
             error = -speed
             torque = -p.hold_torque_nm
             integral = 0.0
@@ -280,8 +286,8 @@ class EnergySupervisor:
             latched = True
         elif soc >= p.soc_high:
             latched = False
-        aux = self.loads.aux_power_w
-        equipment = self._equipment_w[index] if index < self._count else 0.0
+        aux = self._aux_w
+        equipment = self._equipment_w[index] if index < count else 0.0
         genset_on = (not braking and self._genset_op_w > 0.0
                      and (latched or soc <= p.soc_min
                           or (soc < p.soc_high and self._genset_op_efficiency >= p.genset_min_efficiency)))

@@ -5,9 +5,10 @@ import numpy as np
 import pytest
 import yaml
 
-from raps_controller.mission import (KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase,
-                                     builtin_names, load_mission, mission_from_mapping,
-                                     resolve_mission, speed_reference_mps, traction_profile_s)
+from raps_controller.mission import (KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, MISSIONS_DIR, Mission,
+                                     Phase, accel_reference_mps2, builtin_names, load_mission,
+                                     mission_from_mapping, missions_dir, resolve_mission,
+                                     speed_reference_mps, traction_profile_s)
 
 ACCEL, DECEL = 0.27, 0.5
 
@@ -111,3 +112,49 @@ def test_gradient_override_keeps_the_phases():
     assert steep.phases == m.phases and steep.gradient_permille == 35.0
     with pytest.raises(ValueError, match="gradient_permille"):
         Mission("x", m.phases, 150.0)
+
+
+def _fake_install(prefix, missions):
+    """An ament prefix as colcon installs raps_controller: resource marker + share/<pkg>/config/missions."""
+    marker = prefix / "share" / "ament_index" / "resource_index" / "packages"
+    marker.mkdir(parents=True)
+    (marker / "raps_controller").write_text("")
+    folder = prefix / "share" / "raps_controller" / "config" / "missions"
+    folder.mkdir(parents=True)
+    for name in missions:
+        (folder / f"{name}.yaml").write_text(yaml.safe_dump({"mission": {"name": name, "phases": [
+            {"kind": "work_stop", "duration_s": 5.0}]}}))
+    return folder
+
+
+def test_installed_missions_come_from_the_share_folder(tmp_path, monkeypatch):
+    pytest.importorskip("ament_index_python")
+    folder = _fake_install(tmp_path, ["installed_only"])
+    monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))
+    assert missions_dir() == folder
+    assert builtin_names() == ["installed_only"]
+    assert resolve_mission("installed_only").phases[0].duration_s == 5.0
+
+
+@pytest.mark.parametrize("ament_prefix", [None, "empty"])
+def test_missions_fall_back_to_the_source_tree(tmp_path, monkeypatch, ament_prefix):
+    """No sourced workspace, or one without raps_controller: the source tree's config/missions."""
+    if ament_prefix is None:
+        monkeypatch.delenv("AMENT_PREFIX_PATH", raising=False)
+    else:
+        monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))
+    assert missions_dir() == MISSIONS_DIR
+    assert (MISSIONS_DIR / "shift_2h.yaml").is_file()
+    assert resolve_mission("shift_2h").name == "shift_2h"
+
+
+def test_accel_reference_is_the_slope_of_the_speed_reference():
+    profile = traction_profile_s(Phase(KIND_TRACTION, "run", speed_mps=2.5, distance_m=132.2), ACCEL, DECEL)
+    t = np.linspace(0.05, profile[2] + 2.0, 997)
+    dt = 1e-6
+    def v(x):
+        return speed_reference_mps(x, profile, ACCEL, DECEL)
+
+    slope = [(v(x + dt) - v(x - dt)) / (2 * dt) for x in t]
+    accel = [accel_reference_mps2(x, profile, ACCEL, DECEL) for x in t]
+    np.testing.assert_allclose(accel, slope, atol=1e-6)
