@@ -12,7 +12,7 @@ DT = 0.5
 
 
 def series(dc, aux, gen=None, chopper=None, fuel=None, speed=None, force=None, mode=None,
-           charge_limit=math.inf, discharge_limit=math.inf):
+           efficiency=None, charge_limit=math.inf, discharge_limit=math.inf):
     """A consistent run built the way the engine pairs it: pack at k serves the demand of k-1."""
     dc = np.asarray(dc, float)
     n = len(dc)
@@ -33,6 +33,7 @@ def series(dc, aux, gen=None, chopper=None, fuel=None, speed=None, force=None, m
         "time_s": np.arange(n) * DT,
         "drive_state.dc_power_w": dc,
         "drive_state.tractive_force_n": np.zeros(n) if force is None else np.asarray(force, float),
+        "drive_state.efficiency": np.full(n, math.nan) if efficiency is None else np.asarray(efficiency, float),
         "drive_state.mode": np.where(dc > 0, 1.0, np.where(dc < 0, 2.0, 0.0)) if mode is None else np.asarray(mode, float),
         "odometry.speed_mps": np.zeros(n) if speed is None else np.asarray(speed, float),
         "power_flow.aux_power_w": aux * 0.25,
@@ -91,14 +92,24 @@ def test_a_misplaced_sample_breaks_the_balance_and_warns(caplog):
     assert "energy balance error" in caplog.text
 
 
-def test_peak_propulsion_efficiency_is_wheel_over_battery_at_steady_speed():
-    dc = [0, 10e3, 10e3, 10e3, 500.0, 10e3]
-    speed = [2.5, 2.5, 2.5, 2.6, 2.6, 2.6]
-    force = [0, 3000, 3400, 3400, 100, 3500]
-    k = kpi.compute(series(dc=dc, aux=0.0, speed=speed, force=force), DT)
-    # sample 2: 3400 N * 2.5 m/s / 10 kW = 0.85; sample 3 accelerates, sample 4 is below the floor;
-    # sample 5: 3500 * 2.6 / 10e3 = 0.91
+def test_peak_propulsion_efficiency_is_the_drives_own_over_the_accounted_interval():
+    dc = [0, 10e3, 10e3, 10e3, 500.0, 10e3, 10e3]
+    eff = [math.nan, 0.80, 0.85, 0.88, 0.95, 0.91, 0.86]
+    speed = [2.5, 2.5, 2.5, 2.6, 2.6, 2.6, 2.6]
+    k = kpi.compute(series(dc=dc, aux=0.0, speed=speed, efficiency=eff), DT)
+    # sample 0 and 1 account no complete interval; sample 4 is below the power floor
     assert k["peak_propulsion_efficiency"] == pytest.approx(0.91)
+    # sample 3 accounts (t_1, t_2], steady; sample 5 accounts (t_3, t_4], steady too; sample 4's interval
+    # (t_2, t_3] accelerates but is below the floor anyway: a 0.88 interval would count only if steady
+    assert k["propulsion_efficiency_steady_peak"] == pytest.approx(0.91)
+    eff[5] = 0.5
+    k = kpi.compute(series(dc=dc, aux=0.0, speed=speed, efficiency=eff), DT)
+    assert k["peak_propulsion_efficiency"] == pytest.approx(0.88)
+    assert k["propulsion_efficiency_steady_peak"] == pytest.approx(0.88)
+    speed[2] = 2.4  # now sample 3's interval (t_1, t_2] accelerates
+    k = kpi.compute(series(dc=dc, aux=0.0, speed=speed, efficiency=eff), DT)
+    assert k["peak_propulsion_efficiency"] == pytest.approx(0.88)
+    assert k["propulsion_efficiency_steady_peak"] == pytest.approx(0.86)
 
 
 def test_no_qualifying_sample_gives_nan_and_json_null(capsys):

@@ -128,11 +128,12 @@ def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray
     cycles = lifecycle.life_cycles_per_day(soc, runs_per_day=runs_per_day)
     out["life"] = lifecycle.five_year_verdict(cycles, out["soc"]["depth_of_discharge"], dod_limit, cycle_life)
 
-    speed, mode, force, dc = _need(
-        series, "odometry.speed_mps", "drive_state.mode", "drive_state.tractive_force_n", "drive_state.dc_power_w")
-    # Paired as kpi.propulsion_efficiency pairs them: the drive's sample at t_k was computed from
-    # the odometry at t_{k-1}, so F_k · v_{k-1} is the wheel power of the same instant as P_DC,k.
-    curve = efficiency_vs_speed(speed[:-1], force[1:] * speed[:-1], dc[1:], mode[1:] == MODE_MOTORING)
+    _need(series, "odometry.speed_mps", "drive_state.mode", "drive_state.efficiency", "drive_state.dc_power_w")
+    # The drive's sample accounts the interval before the one it commands (kpi.propulsion_samples):
+    # its efficiency and DC power belong to that interval's mean speed.
+    p = kpi.propulsion_samples(series)
+    efficiency = np.nan_to_num(p["efficiency"], nan=0.0)
+    curve = efficiency_vs_speed(p["speed_mps"], efficiency * p["dc_power_w"], p["dc_power_w"], p["motoring"])
     out["efficiency_vs_speed"] = curve
     out["efficiency_peak"] = max(curve["efficiency"], default=float("nan"))
 

@@ -17,11 +17,13 @@ Semantics
 - ``energy_chopper_kwh``: Σ chopper.power_w·dt; ``energy_genset_kwh``: Σ genset_power_w·dt;
   ``fuel_kg``: Σ genset_fuel_rate_kgps·dt; ``co2_kg`` = fuel × the genset's CO₂ factor.
 - ``peak_propulsion_efficiency``: the largest mechanical-power-at-the-wheel / electrical-power-at-the-
-  battery ratio, F·v / P_DC, over the samples where the drive is motoring at steady speed
-  (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``) with P_DC ≥ ``MIN_PROPULSION_POWER_W``; v is the speed the drive
-  computed that sample from (odometry at k−1). No DC/DC: the drive's DC power is the battery's.
-  Seed 002 eq. 26 prints η = P_electrical / P_mechanical, which exceeds 1 when motoring; the
-  physically meaningful inverse is used. NaN when no sample qualifies.
+  battery ratio over the samples where the drive is motoring with P_DC ≥ ``MIN_PROPULSION_POWER_W``.
+  It is the drive's own ``efficiency`` of the interval its sample accounts ((t_{k-2}, t_{k-1}], the work
+  its force did over the distance covered, docs/DESIGN.md), so wheel power and DC power belong to the
+  same interval; no DC/DC: the drive's DC power is the battery's. Seed 002 eq. 26 prints
+  η = P_electrical / P_mechanical, which exceeds 1 when motoring; the physically meaningful inverse is
+  used. ``propulsion_efficiency_steady_peak`` is the same over steady-speed intervals only
+  (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``). NaN when no sample qualifies.
 - Energy audit (FASTSim style, sources = sinks + losses): at every step k ≥ 1, with the pairing above,
       pack.power_w[k] + genset[k−1] = drive dc[k−1] + aux[k−1] + equipment[k−1]
                                       + chopper.power_w[k] + unabsorbed[k] − pack.unserved_power_w[k]
@@ -71,18 +73,30 @@ def balance_residual_w(series: Mapping[str, np.ndarray]) -> np.ndarray:
     return lhs - rhs
 
 
-def propulsion_efficiency(series: Mapping[str, np.ndarray], dt_s: float) -> np.ndarray:
-    """F·v / P_DC for k = 1..N where motoring at steady speed with P_DC ≥ the floor; NaN elsewhere."""
-    dc = series["drive_state.dc_power_w"][1:]
-    force = series["drive_state.tractive_force_n"][1:]
-    mode = series["drive_state.mode"][1:]
+def propulsion_samples(series: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Per drive sample k = 2..N: the accounted interval's mean speed, efficiency, DC power, motoring flag."""
     speed = series["odometry.speed_mps"]
-    v_used = speed[:-1]
-    steady = np.abs(np.diff(speed)) <= STEADY_ACCEL_MPS2 * dt_s
-    ok = (mode == 1) & (dc >= MIN_PROPULSION_POWER_W) & steady
-    eta = np.full(dc.shape, math.nan)
-    eta[ok] = force[ok] * v_used[ok] / dc[ok]
-    return eta
+    return {
+        "speed_mps": 0.5 * (speed[:-2] + speed[1:-1]),
+        "speed_change_mps": speed[1:-1] - speed[:-2],
+        "efficiency": series["drive_state.efficiency"][2:],
+        "dc_power_w": series["drive_state.dc_power_w"][2:],
+        "motoring": series["drive_state.mode"][2:] == 1,
+    }
+
+
+def propulsion_efficiency(series: Mapping[str, np.ndarray], dt_s: float, *,
+                          steady_only: bool = False) -> np.ndarray:
+    """Wheel / DC efficiency for k = 2..N where motoring with P_DC ≥ the floor; NaN elsewhere."""
+    p = propulsion_samples(series)
+    ok = p["motoring"] & (p["dc_power_w"] >= MIN_PROPULSION_POWER_W) & np.isfinite(p["efficiency"])
+    if steady_only:
+        ok &= np.abs(p["speed_change_mps"]) <= STEADY_ACCEL_MPS2 * dt_s
+    return np.where(ok, p["efficiency"], math.nan)
+
+
+def _nanmax(values: np.ndarray) -> float:
+    return float(np.nanmax(values)) if np.any(~np.isnan(values)) else math.nan
 
 
 def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
@@ -115,8 +129,8 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
         LOG.warning("energy balance error %.6f kWh is %.3g %% of the %.3f kWh throughput (tolerance %.3g %%)",
                     error_kwh, 100 * relative, throughput_kwh, 100 * BALANCE_TOLERANCE)
 
-    eta = propulsion_efficiency(series, dt_s)
-    peak = float(np.nanmax(eta)) if np.any(~np.isnan(eta)) else math.nan
+    peak = _nanmax(propulsion_efficiency(series, dt_s))
+    steady_peak = _nanmax(propulsion_efficiency(series, dt_s, steady_only=True))
     return {
         "sim_time_s": float(series["time_s"][-1] - series["time_s"][0]),
         "energy_consumed_kwh": float(consumed),
@@ -132,6 +146,7 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
         "soc_end": float(series["pack.soc"][-1]),
         "soc_estimated_end": float(series["pack.soc_estimated"][-1]),
         "peak_propulsion_efficiency": peak,
+        "propulsion_efficiency_steady_peak": steady_peak,
         "energy_balance_error_kwh": error_kwh,
         "energy_balance_relative_error": relative,
         "energy_throughput_kwh": throughput_kwh,
