@@ -93,7 +93,7 @@ def test_main_prints_json_last(tmp_path, capsys):
 
 
 def test_config_errors_name_the_parameter(tmp_path):
-    text = engine.DEFAULT_CONFIG.read_text().replace("aux_power_w: 1908.0", "aux_power_w: -1.0")
+    text = engine.DEFAULT_CONFIG.read_text().replace("aux_power_w: 1883.0", "aux_power_w: -1.0")
     path = tmp_path / "bad.yaml"
     path.write_text(text)
     with pytest.raises(ValueError, match=r"loads.aux_power_w = -1.0 is outside"):

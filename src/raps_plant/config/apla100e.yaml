@@ -184,12 +184,13 @@
       ekf_voltage_model_std_v: 3.0    # calibrated: model-error allowance, ~1/3 of seed 002 §5 1.28 % model-vs-test voltage error; keeps the EKF consistent (NEES ~4 with a 3 A offset, ~100 at 1 V)
     # --- loads (owner: controller) ---
     loads:
-      # calibrated once to seed 002 Fig. 12 (40-min cycle at 0 permille consumes ~3 kWh), dt 0.1 s:
-      #   traction alone (loads at 0, real models): 0.5598 kWh drawn - 0.1658 kWh regenerated
-      #   = 0.3940 kWh net out of the pack; equipment 6 kW x 20 movements x 40 s = 1.3333 kWh;
+      # calibrated once to seed 002 Fig. 12 (40-min cycle at 0 permille consumes ~3 kWh), dt 0.1 s,
+      # redone after the drive's energy accounting changed to the work its force does (F dx):
+      #   traction alone (loads at 0, real models): 0.5674 kWh drawn - 0.1564 kWh regenerated
+      #   = 0.4110 kWh net out of the pack; equipment 6 kW x 20 movements x 40 s = 1.3333 kWh;
       #   the rest is the aux base load over the 2 401.1 s run:
-      #   (3.000 - 0.3940 - 1.3333) kWh x 3.6e6 J/kWh / 2401.1 s = 1 908 W
-      aux_power_w: 1908.0
+      #   (3.000 - 0.4110 - 1.3333) kWh x 3.6e6 J/kWh / 2401.1 s = 1 883 W
+      aux_power_w: 1883.0
       # assumed: crane/platform hydraulic power pack on the bus during an equipment movement (the seed
       # gives no figure; seed 002 Fig. 11 shows power drawn while standing)
       equipment_movement_power_w: 6000.0
