@@ -30,19 +30,13 @@ from mcap.exceptions import McapError
 from mcap.records import Channel, Chunk, Footer, Message, Metadata, Schema, Statistics
 from mcap.stream_reader import StreamReader
 
-from raps_plant import signals
+from raps_plant import msg_conversion
 from raps_tools import msg_definitions
 
-# signal name -> (topic relative to the vehicle namespace, signals dataclass)
-SIGNAL_TOPICS = {
-    "drive_command": ("drive/command", signals.DriveCommand),
-    "drive_state": ("drive/state", signals.DriveState),
-    "odometry": ("odom", signals.Odometry),
-    "pack": ("battery/pack", signals.PackState),
-    "chopper": ("chopper/state", signals.ChopperState),
-    "power_flow": ("power_flow", signals.PowerFlow),
-    "mission_phase": ("mission/phase", signals.MissionPhase),
-}
+# signal name -> (topic relative to the vehicle namespace, signals dataclass), from the one wiring
+# table the nodes and the recorder use (raps_plant.msg_conversion).
+SIGNAL_TOPICS = {prefix: (topic, msg_conversion.STEP_TOPICS[topic][1])
+                 for topic, prefix in msg_conversion.SERIES_PREFIX.items()}
 
 _RECORD_HEADER = struct.Struct("<BQ")      # opcode, record length
 _MESSAGE_PREFIX = struct.Struct("<HIQQ")   # channel id, sequence, log time, publish time
