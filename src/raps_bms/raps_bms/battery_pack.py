@@ -217,7 +217,7 @@ class BatteryPack:
 
     def ocv_v(self, soc: float) -> float:
         """Rested open-circuit voltage [V] at ``soc``: the table for Rint, eq. 9 at i* = 0 for Li-ion."""
-        if self.params.model == "rint":
+        if self._rint:
             return float(np.interp(soc, self.ocv_table_soc, self.ocv_table_v))
         return zero_current_voltage_v(self.params, self.params.capacity_ah * (1.0 - min(max(soc, 0.005), 1.0)))
 
@@ -244,26 +244,16 @@ class BatteryPack:
             self._coeff_memo = (discharged_ah, v0, c_discharge, c_charge)
         return v0, c_discharge, c_charge
 
-    def linearised_terminal(self, state: PackModelState, dt_s: float,
-                            discharging: bool) -> tuple[float, float, float]:
-        """(E_c, R_pol, R) of this step so that V = E_c - (R_pol + R) I and source E = E_c - R_pol I.
-
-        Exact for a constant current over the step, because i* at the end of the step is linear in it.
-        ``discharging`` picks the eq. 9 or eq. 10 branch by the sign of i* at the end of the step.
-        """
-        p = self.params
-        if p.model == "rint":
-            return self.ocv_v(self.soc(state)), 0.0, p.internal_resistance_ohm
-        g, b = self.filter_gains(dt_s)
-        v0, c_discharge, c_charge = self._coefficients(state.discharged_ah)
-        c_pol = c_discharge if discharging else c_charge
-        return v0 - c_pol * g * state.filtered_current_a, c_pol * b, p.internal_resistance_ohm
-
     def linearised_branches(self, state: PackModelState, dt_s: float) -> tuple[tuple[float, float, float],
                                                                                tuple[float, float, float]]:
-        """:meth:`linearised_terminal` of the charge (eq. 10) and discharge (eq. 9) branch, in that order."""
+        """(E_c, R_pol, R) of the charge (eq. 10) and the discharge (eq. 9) branch, in that order.
+
+        Each gives V = E_c - (R_pol + R) I and the source E = E_c - R_pol I over this step, exact for a
+        constant current because i* at the end of the step is linear in it; the branch that applies is
+        the sign of i* at the end of the step.
+        """
         p = self.params
-        if p.model == "rint":
+        if self._rint:
             branch = (self.ocv_v(self.soc(state)), 0.0, p.internal_resistance_ohm)
             return branch, branch
         g, b = self.filter_gains(dt_s)
@@ -309,7 +299,7 @@ class BatteryPack:
     def terminal_voltage_v(self, soc: float, current_a: float, filtered_current_a: float) -> float:
         """Terminal voltage [V] at a SOC, current and filtered current (eq. 9/10 minus R i; Rint: V_oc - R i)."""
         p = self.params
-        if p.model == "rint":
+        if self._rint:
             return self.ocv_v(soc) - p.internal_resistance_ohm * current_a
         # Eq. 9 diverges at it = Q; the estimator may probe SOC 0, so stay 0.5 % above it.
         it = p.capacity_ah * (1.0 - min(max(soc, 0.005), 1.0))

@@ -66,7 +66,6 @@ class BmsState:
     pack: PackModelState
     estimator: EstimatorState
     step_index: int
-    horizon_s: float
     peak_budget_s: float
     charge_power_limit_w: float
     discharge_power_limit_w: float
@@ -92,7 +91,6 @@ class Bms:
             bias_walk_std_a_per_sqrt_s=bms.ekf_bias_walk_std_a_per_sqrt_s,
             voltage_model_std_v=bms.ekf_voltage_model_std_v)
         self._charge_voltage_v = min(bms.charge_voltage_limit_v, battery.max_voltage_v)
-        self._capacity_ah = battery.capacity_ah
         self._capacity_c = battery.capacity_c
         self._noise_block: tuple[int, list[float], list[float]] = (-1, [], [])
 
@@ -103,8 +101,8 @@ class Bms:
         estimator = self.estimator.initial_state(soc + self.params.initial_soc_error)
         peak = self.battery_params.peak_duration_s
         charge, discharge = self.power_limits_w(pack, peak, self.params.limit_horizon_s)
-        return BmsState(pack=pack, estimator=estimator, step_index=0, horizon_s=self.params.limit_horizon_s,
-                        peak_budget_s=peak, charge_power_limit_w=charge, discharge_power_limit_w=discharge)
+        return BmsState(pack=pack, estimator=estimator, step_index=0, peak_budget_s=peak,
+                        charge_power_limit_w=charge, discharge_power_limit_w=discharge)
 
     def initial_output(self, state: BmsState) -> signals.PackState:
         voltage = self.pack.terminal_voltage_v(self.pack.soc(state.pack), 0.0, state.pack.filtered_current_a)
@@ -139,22 +137,15 @@ class Bms:
         charge_limit, discharge_limit = self.power_limits_w(pack, peak_budget, dt_s)
         power = terminal * current
         new_state = BmsState(
-            pack=pack, estimator=estimator, step_index=step_index, horizon_s=dt_s, peak_budget_s=peak_budget,
+            pack=pack, estimator=estimator, step_index=step_index, peak_budget_s=peak_budget,
             charge_power_limit_w=charge_limit, discharge_power_limit_w=discharge_limit,
             energy_out_j=state.energy_out_j + max(power, 0.0) * dt_s,
             energy_in_j=state.energy_in_j + max(-power, 0.0) * dt_s,
             source_energy_out_j=state.source_energy_out_j + source * current * dt_s,
             loss_energy_j=state.loss_energy_j + loss * dt_s)
-        soc = 1.0 - pack.discharged_ah / self._capacity_ah
-        est_soc = estimator.soc
-        out = signals.PackState(
-            voltage_v=terminal, ocv_v=source, current_a=current, power_w=power, bus_demand_w=demand,
-            rejected_power_w=rejected, unserved_power_w=unserved, soc=soc, soc_estimated=est_soc,
-            soc_error=est_soc - soc, soc_estimate_std=estimator.soc_std, current_measured_a=current_m,
-            voltage_measured_v=voltage_m, charge_power_limit_w=charge_limit,
-            discharge_power_limit_w=discharge_limit, loss_w=loss, energy_out_j=new_state.energy_out_j,
-            energy_in_j=new_state.energy_in_j)
-        return new_state, out
+        return new_state, self._output(new_state, voltage=terminal, ocv=source, current=current, demand=demand,
+                                       rejected=rejected, unserved=unserved, loss=loss, current_m=current_m,
+                                       voltage_m=voltage_m)
 
     # -- limits -----------------------------------------------------------------------------------
     def current_limit_a(self, peak_budget_s: float, horizon_s: float) -> float:
@@ -173,7 +164,7 @@ class Bms:
     def power_limits_w(self, pack: PackModelState, peak_budget_s: float, horizon_s: float) -> tuple[float, float]:
         """(charge, discharge) terminal power limits [W] for a step of ``horizon_s`` from ``pack``."""
         b, m = self.battery_params, self.params
-        soc = 1.0 - pack.discharged_ah / b.capacity_ah
+        soc = self.pack.soc(pack)
         i_limit = self.current_limit_a(peak_budget_s, horizon_s)
         coulomb_per_step = horizon_s / self._capacity_c
 

@@ -65,20 +65,9 @@ class SocEstimator:
         return EstimatorState(soc=soc, bias_a=0.0, p_ss=self.initial_soc_std ** 2, p_sb=0.0,
                               p_bb=self.initial_bias_std_a ** 2, filtered_current_a=0.0, coulomb_soc=soc)
 
-    def _measurement(self, soc: float, bias_a: float, current_measured_a: float, filtered_prev_a: float,
-                     dt_s: float) -> tuple[float, float, float]:
-        """Predicted terminal voltage and its derivatives by SOC and by bias.
-
-        Li-ion: analytic derivatives of eq. 9/10 (one model evaluation instead of five). Rint: central
-        differences, because its OCV is a table.
-        """
-        if self._analytic_model:
-            return self._measurement_analytic(soc, bias_a, current_measured_a, filtered_prev_a, dt_s)
-        return self._measurement_difference(soc, bias_a, current_measured_a, filtered_prev_a, dt_s)
-
     def _measurement_difference(self, soc: float, bias_a: float, current_measured_a: float,
                                 filtered_prev_a: float, dt_s: float) -> tuple[float, float, float]:
-        """Central differences of the pack's own terminal voltage."""
+        """Central differences of the pack's own terminal voltage (Rint: its OCV is a table)."""
         h = self._voltage(soc, bias_a, current_measured_a, filtered_prev_a, dt_s)
         hi, lo = min(soc + SOC_PROBE, 1.0), max(soc - SOC_PROBE, 0.0)
         h_s = (self._voltage(hi, bias_a, current_measured_a, filtered_prev_a, dt_s)

@@ -15,7 +15,7 @@ from rcl_interfaces.msg import ParameterDescriptor
 from raps_msgs.msg import DriveCommand, MissionPhase, PackState, PowerFlow
 
 from raps_controller.loads import LoadParams, Loads
-from raps_controller.mission import resolve_mission
+from raps_controller.mission import DEFAULT_MISSION, resolve_mission
 from raps_controller.supervisor import EnergySupervisor, SupervisorParams
 from raps_plant import lockstep, msg_conversion, signals
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
@@ -40,13 +40,18 @@ class EnergySupervisorNode(lockstep.LockstepNode):
             **node_kwargs)
 
     def make_component(self, params: Mapping[str, Any]) -> EnergySupervisor:
-        name = self.declare_parameter("mission.name", "work_cycle_40min", ParameterDescriptor(
+        # Dynamic typing: a wrong type (an integer gradient, a numeric name) reaches the checks below
+        # and exits with status 2 and the parameter's name, instead of rclpy's type exception.
+        name = self.declare_parameter("mission.name", DEFAULT_MISSION, ParameterDescriptor(
             description="mission: a name of raps_controller/config/missions or a mission YAML path",
-            read_only=True)).value
+            read_only=True, dynamic_typing=True)).value
         gradient = self.declare_parameter("mission.gradient_permille", 0.0, ParameterDescriptor(
             description="track gradient of the mission [‰], + uphill; allowed range [-100, 100]",
-            read_only=True)).value
-        if not -100.0 <= gradient <= 100.0:
+            read_only=True, dynamic_typing=True)).value
+        if not isinstance(name, str):
+            raise lockstep.ParameterError(f"mission.name = {name!r} must be a mission name or a file path")
+        if (isinstance(gradient, bool) or not isinstance(gradient, (int, float))
+                or not -100.0 <= gradient <= 100.0):
             raise lockstep.ParameterError(f"mission.gradient_permille = {gradient!r} is outside the "
                                           "allowed range [-100, 100]")
         try:

@@ -161,6 +161,8 @@ def mission_from_mapping(document: Mapping[str, Any], source: str = "<mapping>")
     if not isinstance(document, Mapping) or "mission" not in document:
         raise ValueError(f"{source}: expected a top-level 'mission:' mapping")
     body = document["mission"]
+    if not isinstance(body, Mapping):
+        raise ValueError(f"{source}: 'mission' must be a mapping, got {body!r}")
     allowed = {"name", "description", "gradient_permille", "phases"}
     unknown = sorted(set(body) - allowed)
     if unknown:

@@ -113,7 +113,6 @@ class SupervisorState:
 class _PlantConstants:
     """Vehicle and drive values the speed loop needs, computed once from their parameter sets."""
 
-    mass_kg: float
     equivalent_mass_kg: float
     weight_n: float
     rolling_coeff: float
@@ -122,8 +121,7 @@ class _PlantConstants:
 
     @classmethod
     def from_params(cls, vehicle: Any, drive: Any) -> "_PlantConstants":
-        return cls(mass_kg=vehicle.mass_kg, equivalent_mass_kg=vehicle.equivalent_mass_kg,
-                   weight_n=vehicle.mass_kg * vehicle.gravity_mps2,
+        return cls(equivalent_mass_kg=vehicle.equivalent_mass_kg, weight_n=vehicle.weight_n,
                    rolling_coeff=vehicle.rolling_resistance_coeff,
                    newton_to_nm=drive.wheel_radius_m / (drive.gear_ratio * drive.gearbox_efficiency),
                    max_torque_nm=drive.motor_max_torque_nm)
@@ -217,7 +215,7 @@ class EnergySupervisor:
                                                               signals.MissionPhase]:
         equipment = self._equipment_w[state.phase_index] if state.phase_index < self._count else 0.0
         return (signals.DriveCommand(torque_request_nm=-self.params.hold_torque_nm, regen_power_limit_w=0.0),
-                signals.PowerFlow(aux_power_w=self.loads.aux_power_w, equipment_power_w=equipment,
+                signals.PowerFlow(aux_power_w=self._aux_w, equipment_power_w=equipment,
                                   chopper_enabled=self.params.chopper_enabled),
                 self.phase_signal(state.phase_index, state.elapsed_s))
 

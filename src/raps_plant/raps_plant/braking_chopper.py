@@ -108,14 +108,12 @@ class BrakingChopper:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         p = self.params
         voltage = pack.voltage_v
-        # rejected_power_w() and switched_on(), inlined: this runs every step.
-        rejected = max(0.0, -signals.bus_demand_w(drive_state, power_flow) - pack.charge_power_limit_w)
-        enabled = power_flow.chopper_enabled or voltage > p.threshold_voltage_v
+        rejected = self.rejected_power_w(drive_state, power_flow, pack)
+        enabled = self.switched_on(power_flow, pack)
         requested = rejected if enabled else 0.0
         if requested > 0.0 and 0.0 < voltage <= p.max_voltage_v:
             full_duty = voltage * voltage / p.resistance_ohm
-            limit_a = p.peak_current_a if state.filtered_current_a <= p.nominal_current_a else p.nominal_current_a
-            power = min(requested, full_duty, voltage * limit_a)
+            power = min(requested, full_duty, voltage * self.current_limit_a(state))
             duty = power / full_duty if full_duty > 0.0 else 0.0   # V² can underflow
             current = power / voltage if power > 0.0 else 0.0
         else:

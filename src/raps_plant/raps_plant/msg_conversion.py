@@ -194,18 +194,20 @@ class CdrCodec:
     ``"s"`` string, ``"F"`` sequence of float32, ``"36d"`` a double[36] array)."""
 
     def __init__(self, kinds: list[str]) -> None:
-        self._segments: list[tuple[str, tuple[str, ...]]] = []
+        # (kind, struct codes, number of values): the count is fixed per segment, so encode needs
+        # no per-message count.
+        self._segments: list[tuple[str, tuple[str, ...], int]] = []
         run: list[str] = []
         for kind in kinds:
             if kind in ("s", "F"):
                 if run:
-                    self._segments.append(("fixed", tuple(run)))
+                    self._segments.append(_fixed_segment(run))
                     run = []
-                self._segments.append((kind, ()))
+                self._segments.append((kind, (), 1))
             else:
                 run.append(kind)
         if run:
-            self._segments.append(("fixed", tuple(run)))
+            self._segments.append(_fixed_segment(run))
         self._structs: dict[tuple[int, int], tuple[struct.Struct, int]] = {}
 
     def _fixed(self, index: int, pos: int) -> tuple[struct.Struct, int]:
@@ -229,10 +231,9 @@ class CdrCodec:
         parts = [_CDR_LE]
         pos = 0
         i = 0
-        for index, (kind, codes) in enumerate(self._segments):
+        for index, (kind, _codes, n) in enumerate(self._segments):
             if kind == "fixed":
                 compiled, size = self._fixed(index, pos)
-                n = sum(36 if c == "36d" else 1 for c in codes)
                 parts.append(compiled.pack(*values[i:i + n]))
                 pos += size
                 i += n
@@ -254,7 +255,7 @@ class CdrCodec:
             raise ValueError("only little-endian CDR is supported")
         values: list[Any] = []
         pos = 0
-        for index, (kind, _codes) in enumerate(self._segments):
+        for index, (kind, _codes, _n) in enumerate(self._segments):
             if kind == "fixed":
                 compiled, size = self._fixed(index, pos)
                 values.extend(compiled.unpack_from(data, 4 + pos))
@@ -270,6 +271,10 @@ class CdrCodec:
                 values.append(list(struct.unpack_from(f"<{n}f", data, 4 + pos)))
                 pos += 4 * n
         return values
+
+
+def _fixed_segment(codes: list[str]) -> tuple[str, tuple[str, ...], int]:
+    return "fixed", tuple(codes), sum(36 if c == "36d" else 1 for c in codes)
 
 
 def _kinds_of(msg_cls: type) -> list[str]:

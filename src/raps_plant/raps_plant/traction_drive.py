@@ -185,8 +185,8 @@ class TractionDrive:
     # -- maps, for the step and for analysis ---------------------------------------------------
 
     def motor_speed_radps(self, speed_mps: float) -> float:
-        """ω_EM = v·τ/r (seed 002 eq. 17)."""
-        return speed_mps * self.params.gear_ratio / self.params.wheel_radius_m
+        """ω_EM = v·τ/r (seed 002 eq. 17), as the step computes it."""
+        return speed_mps * self.params.radps_per_mps
 
     def envelope_torque_nm(self, speed_radps: float) -> float:
         """Torque envelope magnitude: T_max to base speed, then P_peak/|ω|, 0 beyond max speed."""
@@ -251,7 +251,7 @@ class TractionDrive:
         p = self.params
         return signals.DriveState(
             torque_limit_nm=p.motor_max_torque_nm,
-            friction_brake_force_n=p.motor_max_torque_nm * p.gear_ratio / (p.gearbox_efficiency * p.wheel_radius_m))
+            friction_brake_force_n=p.motor_max_torque_nm * p.generating_force_per_nm)
 
     def step(self, state: DriveModelState, *, drive_command: signals.DriveCommand,
              odometry: signals.Odometry, pack: signals.PackState,
@@ -260,8 +260,8 @@ class TractionDrive:
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         p = self.params
-        account = self._interval_account(state, odometry.position_m, dt_s)
-        dc_w = account[3]
+        mode, shaft_w, wheel_w, dc_w, motor_loss_w, inverter_loss_w = self._interval_account(
+            state, odometry.position_m, dt_s)
 
         omega = odometry.speed_mps * p.radps_per_mps
         request = drive_command.torque_request_nm
@@ -300,7 +300,6 @@ class TractionDrive:
         else:
             friction = 0.0
 
-        mode, shaft_w, wheel_w, _, motor_loss_w, inverter_loss_w = account
         alpha = dt_s / (p.inverter_thermal_time_constant_s + dt_s)
         new_state = DriveModelState(
             inverter_load_w=state.inverter_load_w + alpha * (abs(dc_w) - state.inverter_load_w),
