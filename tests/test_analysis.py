@@ -114,6 +114,14 @@ def test_summary_json_has_the_kpi_keys_at_top_level(result):
     json.dumps(out, allow_nan=False)
 
 
+def test_summary_json_turns_a_nan_kpi_into_null(result):
+    # A run with no qualifying motoring sample has a NaN efficiency KPI; JSON has no NaN.
+    nan_kpis = {**result["kpis"], "peak_propulsion_efficiency": float("nan")}
+    out = analysis.summary_json({**result, "kpis": nan_kpis})
+    assert out["peak_propulsion_efficiency"] is None
+    json.dumps(out, allow_nan=False)
+
+
 def test_missing_signal_is_named(series):
     broken = {k: v for k, v in series.items() if k != "pack.soc_estimated"}
     with pytest.raises(analysis.SeriesError, match="series has no pack.soc_estimated"):

@@ -40,13 +40,13 @@ def test_run_ends_at_the_first_finished_step(short_run):
     assert series["mission_phase.kind"][-1] == signals.MissionPhase.KIND_DONE
 
 
-def test_jacobi_pairing_pack_serves_the_previous_samples(short_run):
+def test_jacobi_pairing_pack_serves_the_previous_samples(config, short_run):
     s, _ = short_run
     demand_prev = (s["drive_state.dc_power_w"][:-1] + s["power_flow.aux_power_w"][:-1]
                    + s["power_flow.equipment_power_w"][:-1] - s["power_flow.genset_power_w"][:-1])
     np.testing.assert_allclose(s["pack.bus_demand_w"][1:], demand_prev, rtol=1e-12, atol=1e-9)
     # the drive at k used the command of k-1 and the speed of k-1
-    drive = engine.Components(engine.load_config(), SHORT).drive
+    drive = engine.Components(config, SHORT).drive
     omega_prev = [drive.motor_speed_radps(v) for v in s["odometry.speed_mps"][:-1]]
     np.testing.assert_allclose(s["drive_state.motor_speed_radps"][1:], omega_prev, rtol=1e-12, atol=1e-12)
 

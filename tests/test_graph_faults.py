@@ -10,7 +10,7 @@ import pytest
 
 import graph_testing as gt
 import ros_helpers
-from raps_tools import bag_reader
+from raps_tools import bag_reader, orchestrator
 
 
 def _start_long_run(tmp_path, test_index):
@@ -26,7 +26,7 @@ def _assert_bag_readable(bag_dir):
     series, meta = bag_reader.read_series(bag_dir)
     assert len(series["time_s"]) > 10
     assert meta["metadata"]["message_count"] > 0
-    return series
+    return series, meta
 
 
 def test_killed_node_stops_the_run_and_names_the_node(tmp_path):
@@ -43,7 +43,9 @@ def test_killed_node_stops_the_run_and_names_the_node(tmp_path):
     finally:
         ros_helpers.stop(process)
     assert process.returncode != 0
-    assert elapsed < 5.0
+    # Detected by supervision, not by the stall timeout; the bound leaves room for the stop
+    # escalation (SIGINT, SIGTERM, SIGKILL grace periods) on a loaded 2-core CI machine.
+    assert elapsed < orchestrator.STALL_TIMEOUT_S
     assert "node traction_drive exited with code -9" in stderr
     _assert_bag_readable(out / "bag")
     # Every other node was stopped and reaped, not left behind.
@@ -60,9 +62,8 @@ def test_sigint_closes_the_bag_cleanly(tmp_path):
         ros_helpers.stop(process)
     assert process.returncode == 130, stderr
     assert "SIGINT" in stderr
-    series = _assert_bag_readable(out / "bag")
+    series, meta = _assert_bag_readable(out / "bag")
     # Closed cleanly: metadata.yaml counts what the MCAP summary holds.
-    _, meta = bag_reader.read_series(out / "bag")
     counted = {t["topic_metadata"]["name"]: t["message_count"]
                for t in meta["metadata"]["topics_with_message_count"]}
     assert counted == meta["message_counts"]

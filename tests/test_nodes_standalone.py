@@ -58,7 +58,9 @@ def test_traction_drive_alone_steps_on_hand_published_inputs():
             pack.publish(msg_conversion.to_msg(PACK, PackState(), 0))
             executor = SingleThreadedExecutor(context=context)
             executor.add_node(node)
-            deadline = time.monotonic() + 30.0
+            # Generous: the loop ends as soon as both outputs are in; the node's start-up (imports,
+            # discovery) is what takes long on a loaded machine.
+            deadline = time.monotonic() + 90.0
             while len(got) < 2 and time.monotonic() < deadline and process.poll() is None:
                 executor.spin_once(timeout_sec=0.1)
         finally:

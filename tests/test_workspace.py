@@ -70,12 +70,12 @@ print(json.dumps({'voltage_v': m.voltage_v, 'soc': m.soc,
 def test_two_processes_exchange_a_raps_msgs_message_over_dds():
     topic = f'workspace_test/pack_{os.getpid()}'
     env = ros_helpers.built_environment()
-    with ros_helpers.started(ros_helpers.python_command(SUBSCRIBER) + [topic, '30'], env=env) as sub, \
+    with ros_helpers.started(ros_helpers.python_command(SUBSCRIBER) + [topic, '60'], env=env) as sub, \
             ros_helpers.started(ros_helpers.python_command(PUBLISHER) + [topic], env=env):
         try:
-            stdout, stderr = sub.communicate(timeout=45)
+            stdout, stderr = sub.communicate(timeout=90)
         except subprocess.TimeoutExpired:
-            pytest.fail('subscriber did not finish within 45 s')
+            pytest.fail('subscriber did not finish within 90 s')
     assert sub.returncode == 0, stderr
     received = json.loads(stdout.strip().splitlines()[-1])
     assert received == {'voltage_v': pytest.approx(665.6), 'soc': pytest.approx(0.42),

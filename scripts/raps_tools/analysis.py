@@ -14,11 +14,10 @@ import numpy as np
 
 from raps_tools import kpi, lifecycle, metrics
 
-J_PER_KWH = 3.6e6
-MODE_MOTORING = 1          # raps_plant.signals.DriveState.MODE_MOTORING (no rclpy-free import needed)
 SPEED_BIN_MPS = 0.25       # efficiency-vs-speed bins: 0.9 km/h, ten bins up to 9 km/h
 # Seed 002 §4.2: the pack is kept above 20 % SOC (80 % DOD), the limit the 5-year check uses.
 DEFAULT_DOD_LIMIT = 0.8
+
 
 class SeriesError(ValueError):
     """A series that cannot be analysed (too short, or without a signal a result needs)."""
@@ -27,7 +26,7 @@ class SeriesError(ValueError):
 # Every signal the KPIs and this analysis read, checked up front so a bag that lacks one is
 # named in one error rather than failing on the first KeyError.
 REQUIRED = ("time_s", "odometry.speed_mps", "drive_state.mode", "drive_state.dc_power_w",
-            "drive_state.tractive_force_n", "power_flow.aux_power_w", "power_flow.equipment_power_w",
+            "drive_state.efficiency", "power_flow.aux_power_w", "power_flow.equipment_power_w",
             "power_flow.genset_power_w", "power_flow.genset_fuel_rate_kgps", "pack.power_w",
             "pack.rejected_power_w", "pack.unserved_power_w", "pack.energy_out_j", "pack.energy_in_j",
             "pack.soc", "pack.soc_estimated", "pack.voltage_v", "pack.current_a", "chopper.power_w")
@@ -79,7 +78,7 @@ def traces(series: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
     out_j, in_j, voltage, current, soc = _need(
         series, "pack.energy_out_j", "pack.energy_in_j", "pack.voltage_v", "pack.current_a", "pack.soc")
     net_j = out_j - in_j
-    return {"energy_kwh": (net_j - net_j[0]) / J_PER_KWH, "voltage_v": voltage, "current_a": current, "soc": soc}
+    return {"energy_kwh": (net_j - net_j[0]) / kpi.J_PER_KWH, "voltage_v": voltage, "current_a": current, "soc": soc}
 
 
 def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray] | None = None,
@@ -128,7 +127,6 @@ def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray
     cycles = lifecycle.life_cycles_per_day(soc, runs_per_day=runs_per_day)
     out["life"] = lifecycle.five_year_verdict(cycles, out["soc"]["depth_of_discharge"], dod_limit, cycle_life)
 
-    _need(series, "odometry.speed_mps", "drive_state.mode", "drive_state.efficiency", "drive_state.dc_power_w")
     # The drive's sample accounts the interval before the one it commands (kpi.propulsion_samples):
     # its efficiency and DC power belong to that interval's mean speed.
     p = kpi.propulsion_samples(series)
@@ -149,21 +147,4 @@ def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray
 def summary_json(result: Mapping[str, Any]) -> dict[str, Any]:
     """The ``raps analyze --json`` object: the KPI keys at top level, the rest under ``analysis``."""
     extra = {k: v for k, v in result.items() if k not in ("kpis",) and not k.startswith("_")}
-    return {**result["kpis"], "analysis": _plain(extra)}
-
-
-def _plain(value: Any) -> Any:
-    """JSON-ready: numpy scalars to Python, non-finite floats to None (JSON has no NaN)."""
-    if isinstance(value, Mapping):
-        return {k: _plain(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_plain(v) for v in value]
-    if isinstance(value, np.ndarray):
-        return [_plain(v) for v in value.tolist()]
-    if isinstance(value, (np.floating, float)):
-        return float(value) if np.isfinite(value) else None
-    if isinstance(value, np.integer):
-        return int(value)
-    if isinstance(value, np.bool_):
-        return bool(value)
-    return value
+    return kpi.json_ready({**result["kpis"], "analysis": extra})

@@ -479,27 +479,18 @@ def read_messages(bag_dir, topics: Iterable[str] | None = None) -> list[RawMessa
 # --- benchmark (called by bench.py, never by a test) ---------------------------------------------
 
 def _template_messages(ns: str) -> dict[str, tuple[str, object]]:
-    from nav_msgs.msg import Odometry
-    from raps_msgs.msg import (ChopperState, DriveCommand, DriveState, MissionPhase, PackState,
-                               PowerFlow)
-    from rosgraph_msgs.msg import Clock
-    from sensor_msgs.msg import BatteryState
-    odom = Odometry()
-    odom.header.frame_id = "odom"
-    odom.child_frame_id = "base_link"
-    phase = MissionPhase(mission="Table 2", name="traction 1")
-    battery = BatteryState(cell_voltage=[3.6] * 4)
-    return {
-        f"{ns}/drive/command": ("raps_msgs/msg/DriveCommand", DriveCommand()),
-        f"{ns}/drive/state": ("raps_msgs/msg/DriveState", DriveState()),
-        f"{ns}/odom": ("nav_msgs/msg/Odometry", odom),
-        f"{ns}/battery/pack": ("raps_msgs/msg/PackState", PackState()),
-        f"{ns}/chopper/state": ("raps_msgs/msg/ChopperState", ChopperState()),
-        f"{ns}/power_flow": ("raps_msgs/msg/PowerFlow", PowerFlow()),
-        f"{ns}/mission/phase": ("raps_msgs/msg/MissionPhase", phase),
-        f"{ns}/battery/state": ("sensor_msgs/msg/BatteryState", battery),
-        "/clock": ("rosgraph_msgs/msg/Clock", Clock()),
-    }
+    """One message per recorded topic of a vehicle (msg_conversion's wiring table) plus /clock."""
+    templates = {f"{ns}/{relative}": (type_name, message_class(type_name)())
+                 for relative, (type_name, _) in msg_conversion.STEP_TOPICS.items()}
+    # Strings and sequences of the sizes a run records, so the payloads have realistic lengths.
+    _, odom = templates[f"{ns}/odom"]
+    odom.header.frame_id, odom.child_frame_id = "odom", "base_link"
+    _, phase = templates[f"{ns}/mission/phase"]
+    phase.mission, phase.name = "Table 2", "traction 1"
+    _, battery = templates[f"{ns}/battery/state"]
+    battery.cell_voltage = [3.6] * 4
+    templates["/clock"] = ("rosgraph_msgs/msg/Clock", message_class("rosgraph_msgs/msg/Clock")())
+    return templates
 
 
 def benchmark_read(n_steps: int = 72_000, dt_s: float = 0.1) -> dict:

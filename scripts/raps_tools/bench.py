@@ -11,10 +11,13 @@ import json
 import sys
 import time
 
+from raps_tools import CommandError
+from raps_tools.run_cmd import positive_float
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--mission", default="shift_2h", help="mission name or YAML file (default: shift_2h)")
-    parser.add_argument("--step-s", type=float, default=0.1, help="simulation step [s] (default: 0.1)")
+    parser.add_argument("--step-s", type=positive_float, default=0.1, help="simulation step [s] (default: 0.1)")
     parser.add_argument("--only", choices=("inprocess", "graph", "bag"), action="append",
                         help="run only these parts (repeatable; default: all)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line last")
@@ -30,6 +33,11 @@ def _timed(label: str, func, *args) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     parts = args.only or ["inprocess", "graph", "bag"]
+    from raps_controller.mission import resolve_mission
+    try:
+        resolve_mission(args.mission)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
     results: dict[str, dict] = {}
     if "inprocess" in parts:
         from raps_tools import engine

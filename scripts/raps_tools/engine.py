@@ -217,17 +217,6 @@ def _one_tuple(get: Any) -> Any:
     return lambda obj: (get(obj),)
 
 
-def to_series(rows: list[tuple], dt_s: float, last_step: int) -> dict[str, np.ndarray]:
-    """Rows of (cmd, flow, phase, drive_state, odom, pack, chopper) to ``"<signal>.<field>"`` arrays.
-
-    Numbers and booleans become float arrays, strings object arrays.
-    """
-    recorder = Recorder(rows[0])
-    for row in rows[1:]:
-        recorder.append(row)
-    return recorder.series(dt_s, last_step)
-
-
 def run(mission: str | Mission | None = None, *, gradient_permille: float | None = None,
         step_s: float | None = None, config: str | Path | Config | None = None,
         max_steps: int | None = None) -> tuple[dict[str, np.ndarray], dict[str, Any]]:

@@ -120,10 +120,15 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
     consumed = ((out_j[-1] - in_j[-1]) - (out_j[0] - in_j[0])) / J_PER_KWH
     fuel = float(np.sum(series["power_flow.genset_fuel_rate_kgps"][1:]) * dt_s)
 
+    traction_kwh = _kwh(np.maximum(dc[1:], 0.0), dt_s)
+    regen_generated_kwh = _kwh(np.maximum(-dc[1:], 0.0), dt_s)
+    aux_kwh = _kwh(aux, dt_s)
+    genset_kwh = _kwh(gen[1:], dt_s)
+    chopper_kwh = _kwh(series["chopper.power_w"][1:], dt_s)
+
     residual = balance_residual_w(series)
     error_kwh = _kwh(residual, dt_s)
-    throughput_kwh = (_kwh(np.maximum(dc[1:], 0.0), dt_s) + _kwh(np.maximum(-dc[1:], 0.0), dt_s)
-                      + _kwh(aux, dt_s) + _kwh(gen[1:], dt_s) + _kwh(series["chopper.power_w"][1:], dt_s))
+    throughput_kwh = traction_kwh + regen_generated_kwh + aux_kwh + genset_kwh + chopper_kwh
     relative = abs(error_kwh) / throughput_kwh if throughput_kwh > 0.0 else 0.0
     if relative > BALANCE_TOLERANCE:
         LOG.warning("energy balance error %.6f kWh is %.3g %% of the %.3f kWh throughput (tolerance %.3g %%)",
@@ -134,12 +139,12 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
     return {
         "sim_time_s": float(series["time_s"][-1] - series["time_s"][0]),
         "energy_consumed_kwh": float(consumed),
-        "energy_traction_kwh": _kwh(np.maximum(dc[1:], 0.0), dt_s),
-        "energy_aux_kwh": _kwh(aux, dt_s),
+        "energy_traction_kwh": traction_kwh,
+        "energy_aux_kwh": aux_kwh,
         "energy_regen_kwh": _kwh(regen_accepted, dt_s),
-        "energy_regen_generated_kwh": _kwh(np.maximum(-dc[1:], 0.0), dt_s),
-        "energy_chopper_kwh": _kwh(series["chopper.power_w"][1:], dt_s),
-        "energy_genset_kwh": _kwh(gen[1:], dt_s),
+        "energy_regen_generated_kwh": regen_generated_kwh,
+        "energy_chopper_kwh": chopper_kwh,
+        "energy_genset_kwh": genset_kwh,
         "fuel_kg": fuel,
         "co2_kg": fuel * co2_kg_per_kg_fuel,
         "soc_start": float(series["pack.soc"][0]),
@@ -167,11 +172,21 @@ _UNITS = (("sim_time_s", "simulated time", "s", "{:.1f}"), ("wall_time_s", "wall
           ("energy_balance_error_kwh", "energy balance error", "kWh", "{:.3e}"))
 
 
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, (np.floating, np.integer)):
-        return _json_ready(value.item())
+def json_ready(value: Any) -> Any:
+    """JSON-ready, recursively: numpy scalars and arrays to Python, non-finite floats to None (JSON
+    has no NaN); the one conversion for `raps run --json` (both engines) and `raps analyze --json`."""
+    if isinstance(value, Mapping):
+        return {k: json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return [json_ready(v) for v in value.tolist()]
+    if isinstance(value, (np.floating, float)):
+        return float(value) if math.isfinite(value) else None
+    if isinstance(value, np.bool_):
+        return bool(value)
+    if isinstance(value, np.integer):
+        return int(value)
     return value
 
 
@@ -184,4 +199,4 @@ def print_summary(kpis: Mapping[str, Any], as_json: bool) -> None:
             text = "n/a" if isinstance(value, float) and math.isnan(value) else fmt.format(value)
             print(f"  {label:<{width}}  {text:>12} {unit}")
     if as_json:
-        print(json.dumps({k: _json_ready(v) for k, v in kpis.items()}, sort_keys=True))
+        print(json.dumps(json_ready(kpis), sort_keys=True))

@@ -557,6 +557,9 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
     from raps_tools import engine
 
     params_file = Path(engine.DEFAULT_CONFIG if args.config is None else args.config).resolve()
+    # Checked here: the nodes would each fail on it only after the graph has started.
+    if not params_file.is_file():
+        raise ValueError(f"{params_file}: no such parameter file")
     mission = resolve_mission(args.mission)
     if args.gradient_permille is not None:
         mission = mission.with_gradient(args.gradient_permille)
@@ -578,31 +581,28 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
     return cfg, mission
 
 
+@functools.cache
+def _co2_factor(params_file: Path) -> float:
+    """The genset's CO2 per kg of fuel of a parameter file (read once per run, not per vehicle)."""
+    from raps_tools import engine
+    return engine.load_config(params_file).params["genset"].co2_per_fuel_kgpkg
+
+
 def series_and_kpis(cfg: GraphConfig, namespace: str) -> tuple[dict, dict]:
     """Read one vehicle's series back from the bag (the analysis code path) and compute its KPIs."""
-    from raps_tools import bag_reader, engine, kpi
+    from raps_tools import bag_reader, kpi
     series, _meta = bag_reader.read_series(cfg.bag_dir, namespace)
-    co2 = engine.load_config(cfg.params_file).params["genset"].co2_per_fuel_kgpkg
-    return series, kpi.compute(series, cfg.step_s, co2_kg_per_kg_fuel=co2)
-
-
-def _json_value(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_value(v) for k, v in value.items()}
-    return value
+    return series, kpi.compute(series, cfg.step_s, co2_kg_per_kg_fuel=_co2_factor(cfg.params_file))
 
 
 def _write_report(out_dir: Path, series: dict, cfg: GraphConfig, title: str) -> Path | None:
     try:
-        from raps_tools import engine, report
+        from raps_tools import report
     except ImportError as err:  # the report module is another part's; a run without it still counts
         print(f"raps run: report not written: {err}", file=sys.stderr)
         return None
-    co2 = engine.load_config(cfg.params_file).params["genset"].co2_per_fuel_kgpkg
-    return report.write_run_report(out_dir, series, co2_kg_per_kg_fuel=co2, config=cfg.params_file,
-                                   title=title)
+    return report.write_run_report(out_dir, series, co2_kg_per_kg_fuel=_co2_factor(cfg.params_file),
+                                   config=cfg.params_file, title=title)
 
 
 def main(args: argparse.Namespace) -> int:
@@ -647,7 +647,7 @@ def main(args: argparse.Namespace) -> int:
         document = dict(first, bag=str(cfg.bag_dir))
         if len(cfg.namespaces) > 1:
             document["vehicles"] = {ns: dict(k) for ns, k in all_kpis.items()}
-        print(json.dumps(_json_value(document), sort_keys=True))
+        print(json.dumps(kpi.json_ready(document), sort_keys=True))
     return 0
 
 

@@ -14,6 +14,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen before pyplot loads)
 import numpy as np  # noqa: E402
 
+from raps_tools import kpi  # noqa: E402
 from raps_tools.analysis import REQUIRED, SeriesError, traces  # noqa: E402
 
 # Above this many samples a trace is thinned for drawing only (a 2-h run at 0.1 s has 72 000);
@@ -93,14 +94,11 @@ def reference_errors(compared: Mapping[str, Mapping[str, Any]], path: Path) -> P
 
 def efficiency_speed(series: Mapping[str, np.ndarray], result: Mapping[str, Any], path: Path) -> Path:
     """Propulsion efficiency against speed, samples and energy-weighted bins (seed 002 Fig. 14)."""
-    # Samples paired as the binned curve is: F_k · v_{k-1} / P_DC,k while motoring.
-    speed = np.asarray(series["odometry.speed_mps"], dtype=float)[:-1]
-    force = np.asarray(series["drive_state.tractive_force_n"], dtype=float)[1:]
-    dc = np.asarray(series["drive_state.dc_power_w"], dtype=float)[1:]
-    motoring = np.asarray(series["drive_state.mode"])[1:] == 1
-    use = motoring & (dc > 0.0) & (force * speed > 0.0)
-    eff = np.zeros_like(dc)
-    eff[use] = force[use] * speed[use] / dc[use]
+    # The samples the binned curve is made of (kpi.propulsion_samples): the drive's own efficiency
+    # of the interval it accounts, at that interval's mean speed.
+    p = kpi.propulsion_samples(series)
+    speed, eff = p["speed_mps"], np.nan_to_num(p["efficiency"], nan=0.0)
+    use = p["motoring"] & (p["dc_power_w"] > 0.0) & (eff > 0.0) & np.isfinite(speed)
     s = _thin(int(use.sum()))
     fig, ax = plt.subplots(figsize=(7, 4.5))
     ax.plot(3.6 * speed[use][s], 100.0 * eff[use][s], ".", ms=2, alpha=0.3, label="samples (motoring)")

@@ -20,7 +20,7 @@ ENGINE_MODULES = {
 }
 
 
-def _positive_float(text: str) -> float:
+def positive_float(text: str) -> float:
     value = float(text)
     if not (math.isfinite(value) and value > 0.0):
         raise argparse.ArgumentTypeError(f'must be a finite number > 0, got {text}')
@@ -52,7 +52,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--gradient-permille', type=_finite_float, default=None, metavar='X',
                         help='track gradient in per mille, positive uphill (default: the '
                              "mission's own, 0 for the built-in missions)")
-    parser.add_argument('--step-s', type=_positive_float, default=0.1, metavar='DT',
+    parser.add_argument('--step-s', type=positive_float, default=0.1, metavar='DT',
                         help='simulation step in seconds (default: %(default)s)')
     parser.add_argument('--out', metavar='DIR', default=None,
                         help='output directory for the bag and the report '

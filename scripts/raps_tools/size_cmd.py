@@ -33,15 +33,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def size_config(config: str) -> tuple[dict, sizing.Ratings]:
+    """:func:`sizing.size_file`, a configuration that cannot be sized being a CommandError."""
     try:
-        from raps_plant.parameters import load_parameter_file
-        vehicle, ratings = sizing.read_config(load_parameter_file(config), config)
+        return sizing.size_file(config)
     except ValueError as err:
         raise CommandError(str(err)) from None
-    case = sizing.WorstCase()
-    s = sizing.size(vehicle, case, sizing.chopper_voltages(ratings))
-    return (sizing.to_dict(s, sizing.design_rule_warnings(s, ratings, case), sizing.seed_discrepancies(s)),
-            ratings)
 
 
 def print_sizing(result: dict) -> None:

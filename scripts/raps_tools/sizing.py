@@ -369,13 +369,19 @@ def seed_discrepancies(s: Sizing) -> list[dict[str, Any]]:
     return rows
 
 
-def size_from_file(path: str | Path, case: WorstCase | None = None) -> dict[str, Any]:
-    """Sizing, design-rule warnings and seed discrepancies for a vehicle configuration file."""
+def size_file(path: str | Path, case: WorstCase | None = None) -> tuple[dict[str, Any], Ratings]:
+    """Sizing, design-rule warnings and seed discrepancies for a vehicle configuration file, and its
+    component ratings."""
     config = load_parameter_file(path)
     case = WorstCase() if case is None else case
     vehicle, ratings = read_config(config, str(path))
     sizing = size(vehicle, case, chopper_voltages(ratings))
-    return to_dict(sizing, design_rule_warnings(sizing, ratings, case), seed_discrepancies(sizing))
+    return to_dict(sizing, design_rule_warnings(sizing, ratings, case), seed_discrepancies(sizing)), ratings
+
+
+def size_from_file(path: str | Path, case: WorstCase | None = None) -> dict[str, Any]:
+    """Sizing, design-rule warnings and seed discrepancies for a vehicle configuration file."""
+    return size_file(path, case)[0]
 
 
 def to_dict(s: Sizing, warnings: list[str], notes: list[dict[str, Any]]) -> dict[str, Any]:
