@@ -10,7 +10,7 @@ import pytest
 
 import graph_testing as gt
 import ros_helpers
-from raps_tools import bag_reader, orchestrator
+from raps_tools import bag_reader
 
 
 def _start_long_run(tmp_path, test_index):
@@ -43,9 +43,9 @@ def test_killed_node_stops_the_run_and_names_the_node(tmp_path):
     finally:
         ros_helpers.stop(process)
     assert process.returncode != 0
-    # Detected by supervision, not by the stall timeout; the bound leaves room for the stop
-    # escalation (SIGINT, SIGTERM, SIGKILL grace periods) on a loaded 2-core CI machine.
-    assert elapsed < orchestrator.STALL_TIMEOUT_S
+    # Issue 4: the run stops within 5 s of the kill (detection, stopping the other nodes, closing the
+    # bag); measured 1.8 s with a second test suite loading both cores.
+    assert elapsed < 5.0
     assert "node traction_drive exited with code -9" in stderr
     _assert_bag_readable(out / "bag")
     # Every other node was stopped and reaped, not left behind.
