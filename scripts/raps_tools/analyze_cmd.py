@@ -122,17 +122,3 @@ def main(args: argparse.Namespace) -> int:
         print(f"raps analyze: error: {damage}", file=sys.stderr)
         return 1
     return 0
-
-
-def _run() -> int:
-    parser = argparse.ArgumentParser(prog="raps analyze", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    try:
-        return main(parser.parse_args())
-    except CommandError as err:
-        print(f"raps analyze: error: {err}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(_run())

@@ -57,9 +57,3 @@ def main(args: argparse.Namespace) -> int:
     if args.json:
         print(json.dumps(results, default=str))
     return 0
-
-
-if __name__ == "__main__":
-    parser = argparse.ArgumentParser(prog="raps bench", description=__doc__)
-    add_arguments(parser)
-    sys.exit(main(parser.parse_args()))

@@ -24,7 +24,6 @@ import gc
 import itertools
 import math
 import operator
-import sys
 import time
 from pathlib import Path
 from typing import Any, Mapping
@@ -264,10 +263,3 @@ def main(args: argparse.Namespace) -> int:
           f"({len(series['time_s']) - 1} steps), in-process engine")
     kpi.print_summary(kpis, args.json)
     return 0
-
-
-if __name__ == "__main__":
-    from raps_tools.run_cmd import add_arguments
-    parser = argparse.ArgumentParser(prog="raps_tools.engine", description=__doc__)
-    add_arguments(parser)
-    sys.exit(main(parser.parse_args()))

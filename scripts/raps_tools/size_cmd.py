@@ -6,7 +6,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import sys
 from pathlib import Path
 
 from raps_tools import CommandError
@@ -112,17 +111,3 @@ def main(args: argparse.Namespace) -> int:
     else:
         print_packs(options, energy_kwh, bus_v, args.rank, notes)
     return 0
-
-
-def _run() -> int:
-    parser = argparse.ArgumentParser(prog="raps size", description=__doc__.splitlines()[0])
-    add_arguments(parser)
-    try:
-        return main(parser.parse_args())
-    except CommandError as err:
-        print(f"raps size: error: {err}", file=sys.stderr)
-        return 2
-
-
-if __name__ == "__main__":
-    sys.exit(_run())
