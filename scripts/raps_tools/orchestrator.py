@@ -13,8 +13,12 @@ The orchestrator is the only publisher of ``/clock`` and the recorder of every t
   republished every ``window/2`` steps: the nodes run ahead of the recorder, which takes the
   recorder's round trip and most clock messages out of each step. The values computed do not
   depend on the window: every output is a function of stamped inputs only.
-- Raw subscriptions: the recorder receives CDR bytes, reads the stamp at a fixed offset, and writes
-  them unchanged; only MissionPhase is deserialized (for ``finished``).
+- Recording: each node sends the CDR bytes of every step message it publishes to the recorder in
+  ``raps_msgs/RecordBatch`` messages on ``<namespace>/record_tap`` (raps_plant/lockstep.py), so the
+  recorder takes one delivery per node per batch instead of one per topic per step. It reads each
+  message's stamp at a fixed offset and writes the bytes unchanged on the message's own topic; only
+  MissionPhase is deserialized (for ``finished``). Diagnostics come the same way (a KEEP_LAST 10
+  subscription of its own would lose some while the nodes run ahead).
 - Start-up needs no handshake: every topic is TRANSIENT_LOCAL, so whatever a node publishes before
   a peer's subscription matched is delivered on matching. The clock ``t_0`` is published at once.
 - The run ends at the first step whose MissionPhase says ``finished`` (per vehicle; the in-process
@@ -52,7 +56,9 @@ STOP_GRACE_S = 2.0
 START_TIMEOUT_S = 60.0
 STALL_TIMEOUT_S = 20.0
 DRAIN_TIMEOUT_S = 2.0
-DEFAULT_WINDOW = 16
+DEFAULT_WINDOW = 64
+# STEP_QOS depth (100) minus lockstep.TAP_STEPS (16); tests/test_graph_run.py checks the sum.
+MAX_WINDOW = 84
 LOG_TAIL_LINES = 6
 DIAGNOSTICS_TOPIC = "diagnostics"
 CLOCK_TOPIC = "/clock"
@@ -126,10 +132,11 @@ class GraphConfig:
     stall_timeout_s: float = STALL_TIMEOUT_S
 
     def __post_init__(self) -> None:
-        if not 1 <= self.window <= 50:
-            # The publishers keep 100 messages (TRANSIENT_LOCAL history): the run-ahead must stay
-            # well inside it, or a late subscription could miss a step.
-            raise ValueError(f"window = {self.window} is outside the allowed range [1, 50]")
+        if not 1 <= self.window <= MAX_WINDOW:
+            # A leaf node (the chopper: nobody waits for it but the recorder) may lag the others by
+            # the window plus one unsent batch; its inputs' publishers keep 100 messages (KEEP_LAST),
+            # so a larger lag could overwrite a message before it was read.
+            raise ValueError(f"window = {self.window} is outside the allowed range [1, {MAX_WINDOW}]")
         if len(set(self.namespaces)) != len(self.namespaces):
             raise ValueError(f"namespaces must be distinct, got {self.namespaces}")
 
@@ -263,7 +270,7 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
     from rclpy.node import Node
     from rclpy.serialization import serialize_message
     from rclpy.task import Future
-    from raps_msgs.msg import MissionPhase
+    from raps_msgs.msg import MissionPhase, RecordBatch
     from raps_plant import signals
     from raps_plant.lockstep import CLOCK_QOS, DIAGNOSTICS_QOS, STEP_QOS
     from rosgraph_msgs.msg import Clock
@@ -296,24 +303,21 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
             self.draining_since: float | None = None
             self.outcome: tuple[str, int, str] | None = None
             self.write_s = 0.0
+            self.unknown_topics: set[str] = set()
             self._clock_msg = Clock()
             self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
             writer.add_topic(CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", [CLOCK_QOS])
             for v, ns in enumerate(cfg.namespaces):
+                full_names = {}
                 for topic in step_topics:
-                    type_name = msg_conversion.STEP_TOPICS[topic][0]
-                    full = vehicle_topic(ns, topic)
-                    writer.add_topic(full, type_name, [STEP_QOS])
-                    self.create_subscription(
-                        _message_class(type_name), full,
-                        functools.partial(self._on_step, v, full, topic == PHASE_TOPIC),
-                        STEP_QOS, raw=True)
-                full = vehicle_topic(ns, DIAGNOSTICS_TOPIC)
+                    full_names[topic] = full = vehicle_topic(ns, topic)
+                    writer.add_topic(full, msg_conversion.STEP_TOPICS[topic][0], [STEP_QOS])
+                full_names[DIAGNOSTICS_TOPIC] = full = vehicle_topic(ns, DIAGNOSTICS_TOPIC)
                 writer.add_topic(full, "diagnostic_msgs/msg/DiagnosticArray",
                                  [DIAGNOSTICS_QOS] * n_nodes)
-                self.create_subscription(_message_class("diagnostic_msgs/msg/DiagnosticArray"), full,
-                                         functools.partial(self._on_diagnostics, v, full),
-                                         DIAGNOSTICS_QOS, raw=True)
+                self.create_subscription(RecordBatch, vehicle_topic(ns, msg_conversion.RECORD_TAP_TOPIC),
+                                         functools.partial(self._on_batch, v, full_names),
+                                         STEP_QOS, raw=True)
             self.create_timer(POLL_PERIOD_S, self._supervise)
             if cfg.realtime:
                 self.wall_start = math.inf   # set when step 0 is in: discovery is not sim time
@@ -341,6 +345,20 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
             if slot is None:
                 self.pending[stamp] = slot = _Slot()
             return slot
+
+        def _on_batch(self, v: int, full_names: dict[str, str], data: bytes) -> None:
+            for topic, message in msg_conversion.decode_record_batch(data):
+                full = full_names.get(topic)
+                if full is None:
+                    if topic not in self.unknown_topics:
+                        self.unknown_topics.add(topic)
+                        print(f"raps run: warning: {vehicle_topic(cfg.namespaces[v], topic)} is not a "
+                              "step topic; not recorded", file=sys.stderr)
+                    continue
+                if topic == DIAGNOSTICS_TOPIC:
+                    self._on_diagnostics(v, full, message)
+                else:
+                    self._on_step(v, full, topic == PHASE_TOPIC, message)
 
         def _on_step(self, v: int, topic: str, is_phase: bool, data: bytes) -> None:
             if v not in self.active:

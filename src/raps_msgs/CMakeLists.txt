@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/ChopperState.msg"
   "msg/PowerFlow.msg"
   "msg/MissionPhase.msg"
+  "msg/RecordBatch.msg"
   DEPENDENCIES std_msgs
 )
 

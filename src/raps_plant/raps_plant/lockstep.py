@@ -17,6 +17,11 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
   :mod:`raps_plant.msg_conversion`, so no Python message object is built per message.
 - ``diagnostics`` carries one DiagnosticStatus per node at 1 Hz of sim time, with deterministic
   values only (so two runs record identical payloads).
+- Recording tap: every step and diagnostics message a node publishes is also kept, as the same CDR bytes, and sent
+  to the recorder in one ``raps_msgs/RecordBatch`` on ``record_tap`` every TAP_STEPS steps, and
+  whenever the clock stops the node (so a batch never waits for a clock that waits for it). The
+  recorder then costs one delivery per node per TAP_STEPS steps instead of one per topic per step,
+  which more than halves the DDS work of a step (docs/DESIGN.md, "Recording").
 
 Parameters: each node declares the YAML sections it needs, every field of the section's parameter
 dataclass as a ROS parameter (description with unit, range, read-only), and builds the dataclasses
@@ -41,6 +46,7 @@ from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
+from raps_msgs.msg import RecordBatch
 from rosgraph_msgs.msg import Clock
 
 from raps_plant import msg_conversion
@@ -54,8 +60,10 @@ STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPol
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = CLOCK_QOS
+DIAGNOSTICS_TOPIC = "diagnostics"
 STEP_PARAMETER = "sim.step_s"
 SPIN_TIMEOUT_S = 0.25
+TAP_STEPS = 16
 
 
 class ParameterError(Exception):
@@ -80,6 +88,12 @@ class Output:
     msg_type: type
     encode: Callable[[Any, int], bytes]
     pick: int = 0
+
+
+def wire_bytes(cdr: bytes) -> bytes:
+    """``cdr`` as a subscriber receives it: Fast DDS pads every serialized payload to 4 bytes."""
+    pad = -len(cdr) % 4
+    return cdr + b"\x00" * pad if pad else cdr
 
 
 def signal_input(keyword: str, topic: str, msg_type: type, signal_cls: type) -> Input:
@@ -128,7 +142,13 @@ class LockstepNode(Node):
         self._step_outputs = tuple(outputs)
         self._step_pubs = tuple(self.create_publisher(out.msg_type, out.topic, STEP_QOS)
                                  for out in self._step_outputs)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, "diagnostics", DIAGNOSTICS_QOS)
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+                                                      DIAGNOSTICS_QOS)
+        self._tap_pub = self.create_publisher(RecordBatch, msg_conversion.RECORD_TAP_TOPIC, STEP_QOS)
+        self._tap_topics: list[str] = []
+        self._tap_messages: list[bytes] = []
+        self._tap_steps = 0
+        self._tap_stamp_ns = 0
         self._pending: dict[int, dict[str, Any]] = {}
         self._next_k = 0
         self._horizon_ns = -1
@@ -226,6 +246,7 @@ class LockstepNode(Node):
         while True:
             t_ns = self._next_k * self.dt_ns
             if t_ns > self._horizon_ns:
+                self._flush_tap()
                 return
             if self._next_k == 0:
                 result = self.component.initial_output(self.state)
@@ -240,12 +261,33 @@ class LockstepNode(Node):
             self._next_k += 1
 
     def _publish(self, result: Any, t_ns: int) -> None:
+        topics, messages = self._tap_topics, self._tap_messages
         if t_ns >= self._next_diagnostics_ns:
-            self._diagnostics_pub.publish(self.diagnostics(t_ns))
+            data = msg_conversion.encode_diagnostic_array(self.diagnostics(t_ns))
+            self._diagnostics_pub.publish(data)
+            topics.append(DIAGNOSTICS_TOPIC)
+            messages.append(wire_bytes(data))
             self._next_diagnostics_ns = (t_ns // NS_PER_S + 1) * NS_PER_S
         results = result if isinstance(result, tuple) else (result,)
         for out, pub in zip(self._step_outputs, self._step_pubs):
-            pub.publish(out.encode(results[out.pick], t_ns))
+            data = out.encode(results[out.pick], t_ns)
+            pub.publish(data)
+            topics.append(out.topic)
+            messages.append(wire_bytes(data))
+        self._tap_stamp_ns = t_ns
+        self._tap_steps += 1
+        if self._tap_steps >= TAP_STEPS:
+            self._flush_tap()
+
+    def _flush_tap(self) -> None:
+        """Send the step messages kept since the last batch to the recorder (module docstring)."""
+        if not self._tap_messages:
+            return
+        self._tap_pub.publish(msg_conversion.encode_record_batch(
+            self._tap_stamp_ns, self._tap_topics, self._tap_messages))
+        self._tap_topics = []
+        self._tap_messages = []
+        self._tap_steps = 0
 
     def diagnostics(self, t_ns: int) -> DiagnosticArray:
         """This node's status at sim time ``t_ns``; deterministic values only (see module doc)."""

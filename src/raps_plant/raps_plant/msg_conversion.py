@@ -187,6 +187,7 @@ _KIND = {"double": "d", "float": "f", "boolean": "?", "octet": "B", "uint8": "B"
          "int64": "q", "string": "s", "sequence<float>": "F", "double[36]": "36d"}
 _SIZE = {"d": 8, "f": 4, "?": 1, "B": 1, "b": 1, "H": 2, "h": 2, "I": 4, "i": 4, "Q": 8, "q": 8}
 _U32 = struct.Struct("<I")
+_STAMP = struct.Struct("<iI")
 
 
 class CdrCodec:
@@ -358,3 +359,98 @@ def encode_battery_state(pack: signals.PackState, stamp_ns: int, *, ros_current_
         [sec, nanosec, frame_id, float(pack.voltage_v), math.nan, float(ros_current_a),
          float(pack.soc_estimated * capacity_ah), float(capacity_ah), float(design_capacity_ah),
          float(pack.soc_estimated), status, _HEALTH_UNKNOWN, _TECHNOLOGY_LIFE, True, [], [], "", ""])
+
+
+def _cdr_string(text: str, pos: int) -> tuple[bytes, int]:
+    """A CDR string at payload offset ``pos``: (bytes with the alignment padding, new offset)."""
+    raw = text.encode()
+    pad = -pos % 4
+    return b"\x00" * pad + _U32.pack(len(raw) + 1) + raw + b"\x00", pos + pad + 5 + len(raw)
+
+
+def encode_diagnostic_array(msg: Any) -> bytes:
+    """diagnostic_msgs/DiagnosticArray CDR from a message object, padding zeroed.
+
+    ``rclpy.serialization.serialize_message`` leaves stale bytes in the alignment padding of this
+    string-heavy type, so two runs would record different bytes for the same values.
+    """
+    parts = [_CDR_LE, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec)]
+    pos = 8
+    for text in (msg.header.frame_id,):
+        chunk, pos = _cdr_string(text, pos)
+        parts.append(chunk)
+    pad = -pos % 4
+    parts.append(b"\x00" * pad + _U32.pack(len(msg.status)))
+    pos += pad + 4
+    for status in msg.status:
+        parts.append(bytes(status.level) if isinstance(status.level, (bytes, bytearray))
+                     else struct.pack("<B", status.level))
+        pos += 1
+        for text in (status.name, status.message, status.hardware_id):
+            chunk, pos = _cdr_string(text, pos)
+            parts.append(chunk)
+        pad = -pos % 4
+        parts.append(b"\x00" * pad + _U32.pack(len(status.values)))
+        pos += pad + 4
+        for pair in status.values:
+            for text in (pair.key, pair.value):
+                chunk, pos = _cdr_string(text, pos)
+                parts.append(chunk)
+    return b"".join(parts)
+
+
+# raps_msgs/RecordBatch (lockstep.py, orchestrator.py): header, string[] topics, uint32[] sizes,
+# uint8[] data. Offsets are counted from the end of the 4-byte encapsulation header.
+RECORD_TAP_TOPIC = "record_tap"
+
+
+def encode_record_batch(stamp_ns: int, topics: list[str], messages: list[bytes]) -> bytes:
+    """RecordBatch CDR of ``messages`` (CDR bytes each) published on ``topics``; header stamp ``stamp_ns``."""
+    sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+    # Header with an empty frame_id: 13 bytes, then the topics sequence at offset 16.
+    parts = [_CDR_LE, _STAMP.pack(sec, nanosec), b"\x01\x00\x00\x00\x00\x00\x00\x00",
+             _U32.pack(len(topics))]
+    pos = 20
+    for topic in topics:
+        text = topic.encode()
+        pad = -pos % 4
+        parts.append(b"\x00" * pad + _U32.pack(len(text) + 1) + text + b"\x00")
+        pos += pad + 5 + len(text)
+    pad = -pos % 4
+    sizes = [len(m) for m in messages]
+    parts.append(b"\x00" * pad + _U32.pack(len(sizes)) + struct.pack(f"<{len(sizes)}I", *sizes)
+                 + _U32.pack(sum(sizes)))
+    parts.extend(messages)
+    return b"".join(parts)
+
+
+def decode_record_batch(data: bytes) -> list[tuple[str, bytes]]:
+    """(topic, CDR bytes) of every message in a RecordBatch, in publication order."""
+    if data[1] != 1:
+        raise ValueError("only little-endian CDR is supported")
+    pos = 8
+    (frame_len,) = _U32.unpack_from(data, 4 + pos)
+    pos += 4 + frame_len
+    pos += -pos % 4
+    (count,) = _U32.unpack_from(data, 4 + pos)
+    pos += 4
+    topics = []
+    for _ in range(count):
+        pos += -pos % 4
+        (n,) = _U32.unpack_from(data, 4 + pos)
+        topics.append(data[8 + pos:8 + pos + n - 1].decode())
+        pos += 4 + n
+    pos += -pos % 4
+    (n_sizes,) = _U32.unpack_from(data, 4 + pos)
+    sizes = struct.unpack_from(f"<{n_sizes}I", data, 8 + pos)
+    pos += 4 + 4 * n_sizes
+    (total,) = _U32.unpack_from(data, 4 + pos)
+    start = 8 + pos
+    if n_sizes != count or sum(sizes) != total or start + total > len(data):
+        raise ValueError(f"inconsistent RecordBatch: {count} topics, {n_sizes} sizes, "
+                         f"{total} data bytes of {len(data) - start}")
+    messages = []
+    for topic, size in zip(topics, sizes):
+        messages.append((topic, data[start:start + size]))
+        start += size
+    return messages

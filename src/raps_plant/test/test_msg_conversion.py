@@ -86,3 +86,38 @@ def test_battery_state_conventions_and_codec():
 def test_codec_rejects_a_signal_that_does_not_match_the_message():
     with pytest.raises(ValueError, match="differ from"):
         mc.SignalCodec(raps_msgs.DriveState, signals.PackState)
+
+
+@pytest.mark.parametrize("topics", [[], ["odom"], ["drive/state", "odom", "battery/pack", "diagnostics"]])
+def test_record_batch_codec_matches_rclpy(topics):
+    messages = [bytes(range(i * 7 % 256)) * (i + 1) for i in range(len(topics))]
+    data = mc.encode_record_batch(1_234_500_000_000, topics, messages)
+    msg = deserialize(data, raps_msgs.RecordBatch)
+    assert (msg.header.stamp.sec, msg.header.stamp.nanosec) == (1234, 500_000_000)
+    assert list(msg.topics) == topics and list(msg.sizes) == [len(m) for m in messages]
+    assert bytes(msg.data) == b"".join(messages)
+    assert mc.decode_record_batch(serialize(msg)) == list(zip(topics, messages))
+
+
+def test_record_batch_rejects_inconsistent_sizes():
+    data = bytearray(mc.encode_record_batch(0, ["a"], [b"1234"]))
+    data[-8] = 9   # the size of the one message, now beyond the data
+    with pytest.raises(ValueError, match="inconsistent RecordBatch"):
+        mc.decode_record_batch(bytes(data))
+
+
+def test_diagnostic_array_codec_matches_rclpy_with_zero_padding():
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+    array = DiagnosticArray()
+    array.header.stamp.sec, array.header.frame_id = 3, "base"
+    for i in range(3):
+        status = DiagnosticStatus(level=DiagnosticStatus.WARN if i else DiagnosticStatus.OK,
+                                  name="/n" * i, message="m" * (i + 2), hardware_id="hw")
+        status.values = [KeyValue(key="k" * j, value="v" * (i + j)) for j in range(i + 1)]
+        array.status.append(status)
+    for msg in (array, DiagnosticArray()):
+        data = mc.encode_diagnostic_array(msg)
+        assert len(data) == len(serialize(msg))
+        assert deserialize(data, DiagnosticArray) == msg
+    assert mc.encode_diagnostic_array(array) == mc.encode_diagnostic_array(deserialize(
+        mc.encode_diagnostic_array(array), DiagnosticArray))

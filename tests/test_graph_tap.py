@@ -1,0 +1,64 @@
+"""Issue 4: the recorder's tap (raps_msgs/RecordBatch on record_tap) records exactly what the nodes
+publish: a separate subscriber on the topics themselves receives the same bytes the bag holds."""
+from __future__ import annotations
+
+import time
+
+import graph_testing as gt
+import ros_helpers
+from raps_tools import bag_reader, orchestrator
+
+LISTENER = """
+import sys
+import rclpy
+from rclpy.node import Node
+from nav_msgs.msg import Odometry
+from raps_msgs.msg import MissionPhase, PackState
+from raps_plant.lockstep import STEP_QOS
+from raps_plant.msg_conversion import cdr_stamp_ns
+
+rclpy.init()
+node = Node("tap_check_listener")
+out = open(sys.argv[1], "w")
+def keep(topic, data):
+    out.write(f"{topic} {cdr_stamp_ns(data)} {bytes(data).hex()}\\n")
+    out.flush()
+for topic, cls in (("/odom", Odometry), ("/battery/pack", PackState), ("/mission/phase", MissionPhase)):
+    node.create_subscription(cls, topic, lambda data, topic=topic: keep(topic, data), STEP_QOS, raw=True)
+print("listening", flush=True)
+try:
+    rclpy.spin(node)
+except KeyboardInterrupt:
+    pass
+"""
+
+
+def test_bag_holds_the_bytes_published_on_the_topics(tmp_path):
+    mission = gt.write_mission(tmp_path)
+    heard = tmp_path / "heard.txt"
+    env = gt.environment(test_index=40)
+    with ros_helpers.started(ros_helpers.python_command(LISTENER) + [str(heard)], env=env) as listener:
+        assert listener.stdout.readline().strip() == "listening"
+        completed = gt.run_raps(["--mission", str(mission), "--out", str(tmp_path / "run")], test_index=40)
+        assert completed.returncode == 0, completed.stderr
+        time.sleep(0.5)
+    recorded = {(m.topic, m.log_time_ns): m.data
+                for m in bag_reader.read_messages(tmp_path / "run" / "bag",
+                                                  ["/odom", "/battery/pack", "/mission/phase"])}
+    end_ns = max(stamp for _, stamp in recorded)
+    by_topic: dict[str, int] = {}
+    for line in heard.read_text().splitlines():
+        topic, stamp, data = line.split()
+        if int(stamp) > end_ns:
+            continue  # run ahead of the last step within the clock window: published, not recorded
+        assert recorded[(topic, int(stamp))].hex() == data, (topic, stamp)
+        by_topic[topic] = by_topic.get(topic, 0) + 1
+    # The listener matched during the nodes' start-up; TRANSIENT_LOCAL gives it what came before.
+    assert set(by_topic) == {"/odom", "/battery/pack", "/mission/phase"}, by_topic
+    assert min(by_topic.values()) > 0.5 * len(recorded) / 3
+
+
+def test_window_fits_the_step_history():
+    from raps_plant import lockstep
+    assert orchestrator.MAX_WINDOW == lockstep.STEP_QOS.depth - lockstep.TAP_STEPS
+    assert orchestrator.DEFAULT_WINDOW <= orchestrator.MAX_WINDOW
