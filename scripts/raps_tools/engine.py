@@ -8,7 +8,7 @@ the same numbers:
     drive       (drive_command, odometry, pack) -> drive_state
     vehicle     (drive_state)                 -> odometry
     bms         (drive_state, power_flow)     -> pack
-    chopper     (drive_state, power_flow, pack) -> chopper
+    chopper     (power_flow, pack at t_k)     -> chopper   (a leaf: follows the battery)
 
 Sample 0 holds the initial outputs. The run ends at the first step whose MissionPhase.finished is
 true (that sample is recorded and is the last); the graph orchestrator ends at the same step.
@@ -138,7 +138,8 @@ def simulate(config: Config, mission: Mission, dt_s: float, *, max_steps: int | 
             s_drv, drive_n = drv_step(s_drv, drive_command=cmd, odometry=odom, pack=pack, dt_s=dt_s)
             s_veh, odom_n = veh_step(s_veh, drive_state=drive_state, dt_s=dt_s)
             s_bms, pack_n = bms_step(s_bms, drive_state=drive_state, power_flow=flow, dt_s=dt_s)
-            s_chp, chop = chp_step(s_chp, drive_state=drive_state, power_flow=flow, pack=pack, dt_s=dt_s)
+            # The chopper, a leaf, follows the battery within the step (braking_chopper.py).
+            s_chp, chop = chp_step(s_chp, power_flow=flow, pack=pack_n, dt_s=dt_s)
             cmd, flow, drive_state, odom, pack = cmd_n, flow_n, drive_n, odom_n, pack_n
             steps += 1
             finished = phase.finished

@@ -6,11 +6,12 @@ with d ≤ 1 and the current limited by the chopper rating: the peak current I_p
 rating allows it, the nominal current once a first-order estimate of the
 recent load (time constant = the 60 s of the peak rating) exceeds the nominal current.
 
-What it is asked to dissipate is the same rejected power the battery computes from the same
-t_{k-1} inputs (docs/DESIGN.md, Jacobi lockstep):
-    rejected = max(0, −bus_demand − charge_power_limit)
-and it is switched on either by the supervisor (``power_flow.chopper_enabled``) or, on its own,
-by the bus voltage exceeding its threshold (seed 002 §4.3: 728 V). The overvoltage switch-on does
+What it is asked to dissipate is the power the pack rejected in the same step, read from the
+battery's PackState stamped t_k (docs/DESIGN.md: the chopper, a leaf, follows the battery):
+    rejected = pack.rejected_power_w = max(0, −bus_demand − charge_power_limit)
+at the bus voltage of that step, and it is switched on either by the supervisor
+(``power_flow.chopper_enabled``, stamped t_{k-1}) or, on its own, by the bus voltage exceeding its
+threshold (seed 002 §4.3: 728 V). The overvoltage switch-on does
 not add power of its own: what brings the bus voltage back is the pack's falling charge
 acceptance near its maximum voltage, whose rejected remainder the chopper then takes. A clamp
 dissipating more than the rejected power would take energy the battery also counts as charge.
@@ -84,11 +85,6 @@ class BrakingChopper:
             return 0.0
         return min(voltage_v * voltage_v / p.resistance_ohm, voltage_v * current_limit_a)
 
-    def rejected_power_w(self, drive_state: signals.DriveState, power_flow: signals.PowerFlow,
-                         pack: signals.PackState) -> float:
-        """Surplus the pack does not accept, computed as the battery does (docs/DESIGN.md)."""
-        return max(0.0, -signals.bus_demand_w(drive_state, power_flow) - pack.charge_power_limit_w)
-
     def switched_on(self, power_flow: signals.PowerFlow, pack: signals.PackState) -> bool:
         """Enabled by the supervisor, or by the bus voltage above the threshold."""
         return power_flow.chopper_enabled or pack.voltage_v > self.params.threshold_voltage_v
@@ -100,15 +96,14 @@ class BrakingChopper:
         return signals.ChopperState(resistor_temperature_k=state.resistor_temperature_k,
                                     energy_j=state.energy_j)
 
-    def step(self, state: ChopperModelState, *, drive_state: signals.DriveState,
-             power_flow: signals.PowerFlow, pack: signals.PackState,
+    def step(self, state: ChopperModelState, *, power_flow: signals.PowerFlow, pack: signals.PackState,
              dt_s: float) -> tuple[ChopperModelState, signals.ChopperState]:
-        """Dissipate the requested power within the rating; inputs stamped t_{k-1}."""
+        """Dissipate what the pack rejected within the rating; ``pack`` stamped t_k, ``power_flow`` t_{k-1}."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
         p = self.params
         voltage = pack.voltage_v
-        rejected = self.rejected_power_w(drive_state, power_flow, pack)
+        rejected = pack.rejected_power_w
         enabled = self.switched_on(power_flow, pack)
         requested = rejected if enabled else 0.0
         if requested > 0.0 and 0.0 < voltage <= p.max_voltage_v:

@@ -1,4 +1,7 @@
-"""Braking chopper node: DriveState, PowerFlow, PackState (t_{k-1}) → ChopperState (t_k), seed 002 eq. 20-25.
+"""Braking chopper node: PowerFlow (t_{k-1}), PackState (t_k) → ChopperState (t_k), seed 002 eq. 20-25.
+
+A leaf: nothing waits for its output, so it follows the battery within the step and dissipates what
+the pack rejected at that step's bus voltage (docs/DESIGN.md).
 
 Parameters: ``chopper.*`` and ``sim.step_s`` from the vehicle YAML. Runs alone against hand-published
 inputs and /clock.
@@ -7,7 +10,7 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from raps_msgs.msg import ChopperState, DriveState, PackState, PowerFlow
+from raps_msgs.msg import ChopperState, PackState, PowerFlow
 
 from raps_plant import lockstep, signals
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
@@ -19,9 +22,9 @@ class BrakingChopperNode(lockstep.LockstepNode):
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
             "braking_chopper", sections={"chopper": ChopperParams},
-            inputs=[lockstep.signal_input("drive_state", "drive/state", DriveState, signals.DriveState),
-                    lockstep.signal_input("power_flow", "power_flow", PowerFlow, signals.PowerFlow),
-                    lockstep.signal_input("pack", "battery/pack", PackState, signals.PackState)],
+            inputs=[lockstep.signal_input("power_flow", "power_flow", PowerFlow, signals.PowerFlow),
+                    lockstep.signal_input("pack", "battery/pack", PackState, signals.PackState,
+                                          same_step=True)],
             outputs=[lockstep.signal_output("chopper/state", ChopperState, signals.ChopperState)],
             **node_kwargs)
 

@@ -7,7 +7,8 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
   window of one step).
 - At ``t_0 = 0`` a node publishes its component's initial output, stamped ``t_0``.
 - For ``k >= 1`` it steps once it holds a clock ``>= t_k`` *and* one message stamped ``t_{k-1}`` on
-  every input topic, then publishes the outputs stamped ``t_k = k·dt`` (Jacobi lockstep). The
+  every input topic, then publishes the outputs stamped ``t_k = k·dt`` (Jacobi lockstep). A leaf
+  may read an input of the same step instead (``Input.same_step``: the chopper reads t_k's PackState). The
   stamps, not arrival order or the node's wall/ROS clock, decide what is computed, so a run is
   deterministic however the messages interleave.
 - Every topic is RELIABLE and TRANSIENT_LOCAL, so a subscription matched late (discovery is not
@@ -72,12 +73,17 @@ class ParameterError(Exception):
 
 @dataclass(frozen=True)
 class Input:
-    """One input topic: the ``step`` keyword it feeds and how its CDR bytes become the signal."""
+    """One input topic: the ``step`` keyword it feeds and how its CDR bytes become the signal.
+
+    Step k reads the message stamped t_{k-1}, or with ``same_step`` the one stamped t_k (a leaf
+    following its publisher within the step: no loop may close through such an input).
+    """
 
     keyword: str
     topic: str
     msg_type: type
     decode: Callable[[bytes], Any]
+    same_step: bool = False
 
 
 @dataclass(frozen=True)
@@ -96,9 +102,11 @@ def wire_bytes(cdr: bytes) -> bytes:
     return cdr + b"\x00" * pad if pad else cdr
 
 
-def signal_input(keyword: str, topic: str, msg_type: type, signal_cls: type) -> Input:
+def signal_input(keyword: str, topic: str, msg_type: type, signal_cls: type, *,
+                 same_step: bool = False) -> Input:
     """An input whose message fields equal the signal's (every raps_msgs type)."""
-    return Input(keyword, topic, msg_type, msg_conversion.SignalCodec(msg_type, signal_cls).decode)
+    return Input(keyword, topic, msg_type, msg_conversion.SignalCodec(msg_type, signal_cls).decode,
+                 same_step)
 
 
 def signal_output(topic: str, msg_type: type, signal_cls: type, pick: int = 0) -> Output:
@@ -155,7 +163,8 @@ class LockstepNode(Node):
         self._next_diagnostics_ns = 0
         for inp in self._step_inputs:
             self.create_subscription(inp.msg_type, inp.topic,
-                                     functools.partial(self._on_input, inp.keyword, inp.decode),
+                                     functools.partial(self._on_input, inp.keyword, inp.decode,
+                                                       0 if inp.same_step else self.dt_ns),
                                      STEP_QOS, raw=True)
         self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
 
@@ -230,13 +239,14 @@ class LockstepNode(Node):
             self._horizon_ns = stamp
             self._advance()
 
-    def _on_input(self, keyword: str, decode: Callable[[bytes], Any], data: bytes) -> None:
-        stamp = msg_conversion.cdr_stamp_ns(data)
-        if stamp < (self._next_k - 1) * self.dt_ns:
-            return  # a step already taken: cannot happen with one publisher per topic
-        slot = self._pending.get(stamp)
+    def _on_input(self, keyword: str, decode: Callable[[bytes], Any], lag_ns: int, data: bytes) -> None:
+        # Pending inputs are keyed by the stamp of the step they feed.
+        feeds = msg_conversion.cdr_stamp_ns(data) + lag_ns
+        if feeds < self._next_k * self.dt_ns or feeds == 0:
+            return  # a step already taken (cannot happen with one publisher per topic), or step 0
+        slot = self._pending.get(feeds)
         if slot is None:
-            self._pending[stamp] = slot = {}
+            self._pending[feeds] = slot = {}
         slot[keyword] = decode(data)
         self._advance()
 
@@ -251,11 +261,10 @@ class LockstepNode(Node):
             if self._next_k == 0:
                 result = self.component.initial_output(self.state)
             else:
-                previous = t_ns - self.dt_ns
-                got = self._pending.get(previous)
+                got = self._pending.get(t_ns)
                 if got is None or len(got) < n_inputs:
                     return
-                del self._pending[previous]
+                del self._pending[t_ns]
                 self.state, result = self.component.step(self.state, dt_s=self.dt_s, **got)
             self._publish(result, t_ns)
             self._next_k += 1

@@ -24,9 +24,12 @@ def chopper(params):
 
 
 def inputs(dc_power_w, voltage_v, charge_limit_w=0.0, enabled=True, aux_w=0.0):
-    return dict(drive_state=signals.DriveState(dc_power_w=dc_power_w),
-                power_flow=signals.PowerFlow(aux_power_w=aux_w, chopper_enabled=enabled),
-                pack=signals.PackState(voltage_v=voltage_v, charge_power_limit_w=charge_limit_w))
+    """The chopper's inputs for a bus demand; the pack's rejected power as the battery computes it."""
+    flow = signals.PowerFlow(aux_power_w=aux_w, chopper_enabled=enabled)
+    demand = signals.bus_demand_w(signals.DriveState(dc_power_w=dc_power_w), flow)
+    return dict(power_flow=flow,
+                pack=signals.PackState(voltage_v=voltage_v, charge_power_limit_w=charge_limit_w,
+                                       rejected_power_w=max(0.0, -demand - charge_limit_w)))
 
 
 def step(chopper, state=None, dt_s=0.1, **kw):
