@@ -32,6 +32,17 @@ SOURCE_DIRS = (
     ROOT / 'tests',
 )
 
+# Property tests draw the same examples on every run (a CI run must not fail by the luck of the
+# draw); RAPS_HYPOTHESIS_EXPLORE=1 lets them explore new examples instead.
+try:
+    from hypothesis import settings as _hypothesis_settings
+except ImportError:
+    pass
+else:
+    _hypothesis_settings.register_profile('raps', derandomize=True, database=None)
+    if os.environ.get('RAPS_HYPOTHESIS_EXPLORE') != '1':
+        _hypothesis_settings.load_profile('raps')
+
 for directory in reversed(SOURCE_DIRS):
     if str(directory) not in sys.path:
         sys.path.insert(0, str(directory))

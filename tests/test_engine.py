@@ -1,12 +1,21 @@
 """In-process engine: Jacobi lockstep wiring, end of run, CLI output, determinism, step-size convergence."""
 import argparse
+import dataclasses
+import inspect
 import json
 
 import numpy as np
 import pytest
 
+from raps_bms.battery_pack import PackModelState
+from raps_bms.bms import BmsState
+from raps_bms.soc_estimator import EstimatorState
 from raps_controller.mission import KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase
+from raps_controller.supervisor import SupervisorState
 from raps_plant import signals
+from raps_plant.braking_chopper import ChopperModelState
+from raps_plant.traction_drive import DriveModelState
+from raps_plant.vehicle_dynamics import VehicleState
 from raps_tools import engine
 
 SHORT = Mission("short", (Phase(KIND_TRACTION, "run", speed_mps=2.5, distance_m=30.0),
@@ -155,3 +164,25 @@ def test_record_false_keeps_the_first_and_last_sample(config):
     np.testing.assert_allclose(bare["time_s"], [0.0, steps * 0.1])
     for key in ("pack.soc", "odometry.position_m", "chopper.energy_j"):
         np.testing.assert_allclose(bare[key], full[key][[0, -1]], rtol=1e-12)
+
+
+# The per-step dataclasses whose __init__ is written out for mypyc (see raps_plant/signals.py).
+WRITTEN_OUT_INITS = (signals.DriveCommand, signals.DriveState, signals.Odometry, signals.PackState,
+                     signals.ChopperState, signals.PowerFlow, signals.MissionPhase, SupervisorState,
+                     DriveModelState, VehicleState, ChopperModelState, PackModelState, EstimatorState, BmsState)
+
+
+@pytest.mark.parametrize("cls", WRITTEN_OUT_INITS, ids=lambda cls: cls.__name__)
+def test_written_out_init_is_the_one_dataclass_would_generate(cls):
+    """Same parameters in the fields' order, same defaults, and every field set from its parameter."""
+    fields = dataclasses.fields(cls)
+    params = list(inspect.signature(cls.__init__).parameters.values())[1:]
+    assert [p.name for p in params] == [f.name for f in fields]
+    for p, f in zip(params, fields):
+        assert p.kind is inspect.Parameter.POSITIONAL_OR_KEYWORD
+        assert p.annotation == f.type, f.name
+        assert p.default is (inspect.Parameter.empty if f.default is dataclasses.MISSING else f.default), f.name
+    values = [object() for _ in fields]
+    obj = cls(*values)
+    assert all(getattr(obj, f.name) is v for f, v in zip(fields, values))
+    assert obj == cls(*values)

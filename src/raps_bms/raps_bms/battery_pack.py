@@ -111,12 +111,17 @@ def _require_order(prefix: str, names: tuple[str, ...], obj: object, strict: boo
             raise ValueError(f"{prefix}{n1} = {v1!r} must be {relation} {prefix}{n2} = {v2!r}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class PackModelState:
     """Charge state of the pack: discharged capacity it [Ah] (eq. 11) and filtered current i* [A]."""
 
     discharged_ah: float
     filtered_current_a: float = 0.0
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, discharged_ah: float, filtered_current_a: float = 0.0) -> None:
+        self.discharged_ah = discharged_ah
+        self.filtered_current_a = filtered_current_a
 
 
 @dataclass(frozen=True)

@@ -59,7 +59,7 @@ class BmsParams:
             raise ValueError(f"bms.soc_min = {self.soc_min!r} must be < bms.soc_max = {self.soc_max!r}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class BmsState:
     """Caller-owned state of the battery/BMS component."""
 
@@ -73,6 +73,22 @@ class BmsState:
     energy_in_j: float = 0.0
     source_energy_out_j: float = 0.0
     loss_energy_j: float = 0.0
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, pack: PackModelState, estimator: EstimatorState, step_index: int, peak_budget_s: float,
+                 charge_power_limit_w: float, discharge_power_limit_w: float, energy_out_j: float = 0.0,
+                 energy_in_j: float = 0.0, source_energy_out_j: float = 0.0,
+                 loss_energy_j: float = 0.0) -> None:
+        self.pack = pack
+        self.estimator = estimator
+        self.step_index = step_index
+        self.peak_budget_s = peak_budget_s
+        self.charge_power_limit_w = charge_power_limit_w
+        self.discharge_power_limit_w = discharge_power_limit_w
+        self.energy_out_j = energy_out_j
+        self.energy_in_j = energy_in_j
+        self.source_energy_out_j = source_energy_out_j
+        self.loss_energy_j = loss_energy_j
 
 
 class Bms:
@@ -234,11 +250,13 @@ class Bms:
                 voltage_m: float) -> signals.PackState:
         soc = self.pack.soc(state.pack)
         est = state.estimator
+        # Positional, in the field order of PackState: compiled, a keyword call into another package's
+        # class costs ~1.3 us (mypyc matches 18 keywords at run time), a positional one 0.15 us.
         return signals.PackState(
-            voltage_v=voltage, ocv_v=ocv, current_a=current, power_w=voltage * current, bus_demand_w=demand,
-            rejected_power_w=rejected, unserved_power_w=unserved, soc=soc, soc_estimated=est.soc,
-            soc_error=est.soc - soc, soc_estimate_std=est.soc_std, current_measured_a=current_m,
-            voltage_measured_v=voltage_m, charge_power_limit_w=state.charge_power_limit_w,
-            discharge_power_limit_w=state.discharge_power_limit_w, loss_w=loss,
-            energy_out_j=state.energy_out_j, energy_in_j=state.energy_in_j)
+            voltage, ocv, current, voltage * current,                      # voltage_v .. power_w
+            demand, rejected, unserved,                                    # bus_demand_w .. unserved_power_w
+            soc, est.soc, est.soc - soc, est.soc_std,                      # soc .. soc_estimate_std
+            current_m, voltage_m,                                          # current_measured_a, voltage_measured_v
+            state.charge_power_limit_w, state.discharge_power_limit_w,     # charge/discharge_power_limit_w
+            loss, state.energy_out_j, state.energy_in_j)                   # loss_w, energy_out_j, energy_in_j
 

@@ -19,7 +19,7 @@ from raps_bms.battery_pack import BatteryPack
 SOC_PROBE = 1e-4
 
 
-@dataclass(frozen=True)
+@dataclass
 class EstimatorState:
     """EKF estimate, its covariance (p_ss, p_sb, p_bb), its i* copy, and the plain coulomb count."""
 
@@ -30,6 +30,17 @@ class EstimatorState:
     p_bb: float
     filtered_current_a: float
     coulomb_soc: float
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, soc: float, bias_a: float, p_ss: float, p_sb: float, p_bb: float,
+                 filtered_current_a: float, coulomb_soc: float) -> None:
+        self.soc = soc
+        self.bias_a = bias_a
+        self.p_ss = p_ss
+        self.p_sb = p_sb
+        self.p_bb = p_bb
+        self.filtered_current_a = filtered_current_a
+        self.coulomb_soc = coulomb_soc
 
     @property
     def soc_std(self) -> float:

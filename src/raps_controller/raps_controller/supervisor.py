@@ -99,7 +99,7 @@ class SupervisorParams:
                 f"{self.soc_min}, {self.soc_low}, {self.soc_high}, {self.soc_full}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class SupervisorState:
     """Caller-owned state: where the mission is, the speed integrator and the low-SOC genset latch."""
 
@@ -107,6 +107,14 @@ class SupervisorState:
     elapsed_s: float = 0.0
     integral_nm: float = 0.0
     genset_latched: bool = False
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, phase_index: int = 0, elapsed_s: float = 0.0, integral_nm: float = 0.0,
+                 genset_latched: bool = False) -> None:
+        self.phase_index = phase_index
+        self.elapsed_s = elapsed_s
+        self.integral_nm = integral_nm
+        self.genset_latched = genset_latched
 
 
 @dataclass(frozen=True)
@@ -193,7 +201,7 @@ class EnergySupervisor:
     def phase_signal(self, index: int, elapsed_s: float) -> signals.MissionPhase:
         """MissionPhase of phase ``index`` (``count`` = done) at ``elapsed_s`` into it."""
         head, tail = self._phase_args[min(index, self._count)]
-        return signals.MissionPhase(*head, elapsed_s, *tail)
+        return signals.MissionPhase(*head, elapsed_s, *tail)  # type: ignore[arg-type, call-arg]
 
     def _resist_nm(self, gradient_permille: float) -> float:
         """Feed-forward motor torque of grade and rolling resistance at ``gradient_permille``."""
@@ -234,10 +242,11 @@ class EnergySupervisor:
             # A timed phase ends on its clock, a traction phase at standstill after its reference stopped.
             t_stop = self._stop_eps[index]
             if t_stop is None:
-                done = elapsed >= self._timed_eps[index]
+                done = elapsed >= self._timed_eps[index]  # type: ignore[operator]
             else:
-                done = elapsed >= t_stop and (abs(speed) <= p.stop_speed_mps
-                                              or elapsed >= self._profiles[index][2] + p.stop_timeout_s)
+                done = elapsed >= t_stop and (
+                    abs(speed) <= p.stop_speed_mps
+                    or elapsed >= self._profiles[index][2] + p.stop_timeout_s)  # type: ignore[index]
             if done:
                 index += 1
                 elapsed = 0.0
@@ -302,10 +311,10 @@ class EnergySupervisor:
 
         new_state = SupervisorState(phase_index=index, elapsed_s=elapsed, integral_nm=integral,
                                     genset_latched=latched)
-        command = signals.DriveCommand(torque_request_nm=torque, regen_power_limit_w=regen_limit)
+        # Positional, in the fields' order: compiled, a keyword call into raps_plant's classes matches
+        # the keywords at run time (~0.1 us each), see Bms._output.
+        command = signals.DriveCommand(torque, regen_limit)       # torque_request_nm, regen_power_limit_w
         flow = signals.PowerFlow(
-            aux_power_w=aux, equipment_power_w=equipment, genset_power_w=genset_w,
-            genset_fuel_rate_kgps=fuel, genset_efficiency=efficiency, genset_on=genset_on,
-            regen_enabled=regen, chopper_enabled=p.chopper_enabled, speed_reference_mps=v_ref,
-            speed_error_mps=error, soc_used=soc)
+            aux, equipment, genset_w, fuel, efficiency, genset_on,  # aux_power_w .. genset_on
+            regen, p.chopper_enabled, v_ref, error, soc)            # regen_enabled .. soc_used
         return new_state, (command, flow, self.phase_signal(index, elapsed))

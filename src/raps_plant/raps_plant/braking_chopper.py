@@ -56,13 +56,20 @@ class ChopperParams:
                              f"chopper.max_voltage_v = {self.max_voltage_v}")
 
 
-@dataclass(frozen=True)
+@dataclass
 class ChopperModelState:
     """Caller-owned state."""
 
     resistor_temperature_k: float
     filtered_current_a: float = 0.0
     energy_j: float = 0.0
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, resistor_temperature_k: float, filtered_current_a: float = 0.0,
+                 energy_j: float = 0.0) -> None:
+        self.resistor_temperature_k = resistor_temperature_k
+        self.filtered_current_a = filtered_current_a
+        self.energy_j = energy_j
 
 
 class BrakingChopper:

@@ -25,7 +25,8 @@ def param(default: Any = dataclasses.MISSING, *, lo: float = -_INF, hi: float = 
             "choices": tuple(choices) if choices is not None else None}
     if isinstance(default, list):
         # Frozen dataclasses must not share a mutable default between instances.
-        return dataclasses.field(default_factory=lambda d=tuple(default): d, metadata=meta)
+        frozen = tuple(default)
+        return dataclasses.field(default_factory=lambda: frozen, metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -49,21 +50,21 @@ def _in_range(value: float, meta: Mapping[str, Any]) -> bool:
 def validate(obj: Any, prefix: str = "") -> None:
     """Check every field of a parameter dataclass against its declared range or choices."""
     for f in dataclasses.fields(obj):
-        if "lo" not in f.metadata:
-            continue
-        value = getattr(obj, f.name)
-        name = prefix + f.name
-        meta = f.metadata
-        if meta.get("choices"):
-            if value not in meta["choices"]:
-                raise ValueError(f"{name} = {value!r} is not one of {range_text(meta)}")
-            continue
-        values = value if isinstance(value, (tuple, list)) else (value,)
-        for v in values:
-            if not _in_range(v, meta):
-                raise ValueError(
-                    f"{name} = {value!r} is outside the allowed range {range_text(meta)}"
-                    + (f" ({meta['doc']})" if meta["doc"] else ""))
+        if "lo" in f.metadata:
+            _check(prefix + f.name, getattr(obj, f.name), f.metadata)
+
+
+def _check(name: str, value: Any, meta: Mapping[str, Any]) -> None:
+    if meta.get("choices"):
+        if value not in meta["choices"]:
+            raise ValueError(f"{name} = {value!r} is not one of {range_text(meta)}")
+        return
+    values = value if isinstance(value, (tuple, list)) else (value,)
+    for v in values:
+        if not _in_range(v, meta):
+            raise ValueError(
+                f"{name} = {value!r} is outside the allowed range {range_text(meta)}"
+                + (f" ({meta['doc']})" if meta["doc"] else ""))
 
 
 def from_mapping(cls: type, mapping: Mapping[str, Any], prefix: str = "") -> Any:
@@ -80,13 +81,38 @@ def from_mapping(cls: type, mapping: Mapping[str, Any], prefix: str = "") -> Any
     if missing:
         raise ValueError(f"missing parameter(s) {', '.join(prefix + m for m in missing)}")
     kwargs = {k: tuple(v) if isinstance(v, list) else v for k, v in mapping.items()}
+    # The given values' ranges first, in field order, as validate() in __post_init__ checks them: the
+    # classes compiled by mypyc (scripts/setup) check each value's type when they are built, before
+    # __post_init__, and take a bool for a float field as 0.0 or 1.0.
+    for f in dataclasses.fields(cls):
+        if f.name in kwargs and "lo" in f.metadata:
+            _check(prefix + f.name, kwargs[f.name], f.metadata)
     try:
         obj = cls(**kwargs)
     except ValueError as err:
         if prefix and not str(err).startswith(prefix):
             raise ValueError(prefix + str(err)) from None
         raise
+    except TypeError as err:
+        # Compiled only: a value of another type than its field's (2.5 for an int, 1 for a bool).
+        name, value = _mistyped(cls, kwargs)
+        raise ValueError(f"{prefix}{name} = {value!r}: {err}") from None
     return obj
+
+
+def _mistyped(cls: type, kwargs: Mapping[str, Any]) -> tuple[str, Any]:
+    """The first (field, value) of ``kwargs`` whose value is not of the field's annotated type."""
+    types: dict[str, tuple[type, ...]] = {"float": (int, float), "int": (int,), "bool": (bool,), "str": (str,),
+                                          "tuple": (tuple,)}
+    for f in dataclasses.fields(cls):
+        # A string under ``from __future__ import annotations``, the type itself once compiled.
+        annotation = f.type if isinstance(f.type, str) else getattr(f.type, "__name__", "")
+        value = kwargs.get(f.name)
+        expected = types.get(annotation)
+        if f.name in kwargs and expected is not None and (
+                not isinstance(value, expected) or (isinstance(value, bool) and annotation != "bool")):
+            return f.name, value
+    return "?", None
 
 
 def _has_no_default(cls: type, name: str) -> bool:

@@ -7,30 +7,53 @@ the graph and the in-process run cannot wire a value differently.
 Step semantics (both engines): the output stamped t_k of every component is computed from the
 outputs stamped t_{k-1} of the components it listens to, so the five components advance in
 parallel and in lockstep (see docs/DESIGN.md).
+
+Speed: scripts/setup compiles the model modules with mypyc (each package's setup.py). mypyc compiles
+the methods a class spells out but leaves those @dataclass generates interpreted, and a generated
+frozen __init__ costs ~0.1 us per field, about 14 objects of up to 18 fields a step. So these
+classes and the components' per-step state classes are plain (not frozen) dataclasses with their
+__init__ written out: ~30 ns an object compiled. Treat them as immutable all the same: nothing
+assigns to a field after __init__ (tests/test_engine.py checks each written-out __init__ against
+the fields). A call from another compiled package into one of these classes (raps_bms, raps_controller)
+passes positional arguments: mypyc matches keywords at run time there (~1.3 us for PackState).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 NAN = math.nan
 
 
-@dataclass(frozen=True)
+@dataclass
 class DriveCommand:
     """Energy supervisor → traction drive (raps_msgs/DriveCommand)."""
 
     torque_request_nm: float = 0.0
     regen_power_limit_w: float = 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, torque_request_nm: float = 0.0, regen_power_limit_w: float = 0.0) -> None:
+        self.torque_request_nm = torque_request_nm
+        self.regen_power_limit_w = regen_power_limit_w
 
-@dataclass(frozen=True)
-class DriveState:
+
+class _DriveModes:
+    """The codes of ``DriveState.mode``.
+
+    In a base class rather than the dataclass body: mypyc takes a ``ClassVar`` in a dataclass body for
+    a field (mypyc/mypyc#1122).
+    """
+
+    MODE_IDLE: Final = 0
+    MODE_MOTORING: Final = 1
+    MODE_GENERATING: Final = 2
+
+
+@dataclass
+class DriveState(_DriveModes):
     """Traction drive → vehicle dynamics, battery, chopper (raps_msgs/DriveState)."""
-
-    MODE_IDLE = 0
-    MODE_MOTORING = 1
-    MODE_GENERATING = 2
 
     mode: int = 0
     torque_nm: float = 0.0
@@ -45,8 +68,27 @@ class DriveState:
     gearbox_loss_w: float = 0.0
     efficiency: float = NAN
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, mode: int = 0, torque_nm: float = 0.0, torque_limit_nm: float = 0.0,
+                 motor_speed_radps: float = 0.0, tractive_force_n: float = 0.0,
+                 friction_brake_force_n: float = 0.0, shaft_power_w: float = 0.0,
+                 dc_power_w: float = 0.0, motor_loss_w: float = 0.0, inverter_loss_w: float = 0.0,
+                 gearbox_loss_w: float = 0.0, efficiency: float = NAN) -> None:
+        self.mode = mode
+        self.torque_nm = torque_nm
+        self.torque_limit_nm = torque_limit_nm
+        self.motor_speed_radps = motor_speed_radps
+        self.tractive_force_n = tractive_force_n
+        self.friction_brake_force_n = friction_brake_force_n
+        self.shaft_power_w = shaft_power_w
+        self.dc_power_w = dc_power_w
+        self.motor_loss_w = motor_loss_w
+        self.inverter_loss_w = inverter_loss_w
+        self.gearbox_loss_w = gearbox_loss_w
+        self.efficiency = efficiency
 
-@dataclass(frozen=True)
+
+@dataclass
 class Odometry:
     """Vehicle dynamics → everyone (nav_msgs/Odometry: pose x, twist x, pitch from the gradient)."""
 
@@ -54,8 +96,15 @@ class Odometry:
     speed_mps: float = 0.0
     gradient_permille: float = 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, position_m: float = 0.0, speed_mps: float = 0.0,
+                 gradient_permille: float = 0.0) -> None:
+        self.position_m = position_m
+        self.speed_mps = speed_mps
+        self.gradient_permille = gradient_permille
 
-@dataclass(frozen=True)
+
+@dataclass
 class PackState:
     """Battery/BMS → supervisor, drive, chopper (raps_msgs/PackState). Current + = discharge."""
 
@@ -78,8 +127,35 @@ class PackState:
     energy_out_j: float = 0.0
     energy_in_j: float = 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, voltage_v: float = 0.0, ocv_v: float = 0.0, current_a: float = 0.0,
+                 power_w: float = 0.0, bus_demand_w: float = 0.0, rejected_power_w: float = 0.0,
+                 unserved_power_w: float = 0.0, soc: float = 0.0, soc_estimated: float = 0.0,
+                 soc_error: float = 0.0, soc_estimate_std: float = 0.0, current_measured_a: float = 0.0,
+                 voltage_measured_v: float = 0.0, charge_power_limit_w: float = 0.0,
+                 discharge_power_limit_w: float = 0.0, loss_w: float = 0.0, energy_out_j: float = 0.0,
+                 energy_in_j: float = 0.0) -> None:
+        self.voltage_v = voltage_v
+        self.ocv_v = ocv_v
+        self.current_a = current_a
+        self.power_w = power_w
+        self.bus_demand_w = bus_demand_w
+        self.rejected_power_w = rejected_power_w
+        self.unserved_power_w = unserved_power_w
+        self.soc = soc
+        self.soc_estimated = soc_estimated
+        self.soc_error = soc_error
+        self.soc_estimate_std = soc_estimate_std
+        self.current_measured_a = current_measured_a
+        self.voltage_measured_v = voltage_measured_v
+        self.charge_power_limit_w = charge_power_limit_w
+        self.discharge_power_limit_w = discharge_power_limit_w
+        self.loss_w = loss_w
+        self.energy_out_j = energy_out_j
+        self.energy_in_j = energy_in_j
 
-@dataclass(frozen=True)
+
+@dataclass
 class ChopperState:
     """Braking chopper → recorder (raps_msgs/ChopperState)."""
 
@@ -94,8 +170,24 @@ class ChopperState:
     resistor_temperature_k: float = 0.0
     energy_j: float = 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, enabled: bool = False, active: bool = False, bus_voltage_v: float = 0.0,
+                 power_w: float = 0.0, current_a: float = 0.0, duty: float = 0.0,
+                 requested_power_w: float = 0.0, overflow_power_w: float = 0.0,
+                 resistor_temperature_k: float = 0.0, energy_j: float = 0.0) -> None:
+        self.enabled = enabled
+        self.active = active
+        self.bus_voltage_v = bus_voltage_v
+        self.power_w = power_w
+        self.current_a = current_a
+        self.duty = duty
+        self.requested_power_w = requested_power_w
+        self.overflow_power_w = overflow_power_w
+        self.resistor_temperature_k = resistor_temperature_k
+        self.energy_j = energy_j
 
-@dataclass(frozen=True)
+
+@dataclass
 class PowerFlow:
     """Energy supervisor → battery, chopper (raps_msgs/PowerFlow)."""
 
@@ -111,16 +203,38 @@ class PowerFlow:
     speed_error_mps: float = 0.0
     soc_used: float = 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, aux_power_w: float = 0.0, equipment_power_w: float = 0.0, genset_power_w: float = 0.0,
+                 genset_fuel_rate_kgps: float = 0.0, genset_efficiency: float = NAN,
+                 genset_on: bool = False, regen_enabled: bool = False, chopper_enabled: bool = True,
+                 speed_reference_mps: float = 0.0, speed_error_mps: float = 0.0,
+                 soc_used: float = 0.0) -> None:
+        self.aux_power_w = aux_power_w
+        self.equipment_power_w = equipment_power_w
+        self.genset_power_w = genset_power_w
+        self.genset_fuel_rate_kgps = genset_fuel_rate_kgps
+        self.genset_efficiency = genset_efficiency
+        self.genset_on = genset_on
+        self.regen_enabled = regen_enabled
+        self.chopper_enabled = chopper_enabled
+        self.speed_reference_mps = speed_reference_mps
+        self.speed_error_mps = speed_error_mps
+        self.soc_used = soc_used
 
-@dataclass(frozen=True)
-class MissionPhase:
+
+class _PhaseKinds:
+    """The codes of ``MissionPhase.kind`` (a base class for the reason given at _DriveModes)."""
+
+    KIND_IDLE: Final = 0
+    KIND_TRACTION: Final = 1
+    KIND_EQUIPMENT: Final = 2
+    KIND_WORK_STOP: Final = 3
+    KIND_DONE: Final = 4
+
+
+@dataclass
+class MissionPhase(_PhaseKinds):
     """Energy supervisor → recorder (raps_msgs/MissionPhase)."""
-
-    KIND_IDLE = 0
-    KIND_TRACTION = 1
-    KIND_EQUIPMENT = 2
-    KIND_WORK_STOP = 3
-    KIND_DONE = 4
 
     mission: str = ""
     index: int = 0
@@ -133,6 +247,23 @@ class MissionPhase:
     target_speed_mps: float = NAN
     gradient_permille: float = 0.0
     finished: bool = False
+
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, mission: str = '', index: int = 0, count: int = 0, kind: int = 0, name: str = '',
+                 elapsed_s: float = 0.0, duration_s: float = NAN, target_distance_m: float = NAN,
+                 target_speed_mps: float = NAN, gradient_permille: float = 0.0,
+                 finished: bool = False) -> None:
+        self.mission = mission
+        self.index = index
+        self.count = count
+        self.kind = kind
+        self.name = name
+        self.elapsed_s = elapsed_s
+        self.duration_s = duration_s
+        self.target_distance_m = target_distance_m
+        self.target_speed_mps = target_speed_mps
+        self.gradient_permille = gradient_permille
+        self.finished = finished
 
 
 def bus_demand_w(drive: DriveState, flow: PowerFlow) -> float:

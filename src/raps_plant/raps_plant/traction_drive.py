@@ -144,7 +144,7 @@ class DriveParams:
             linear_share=self.inverter_linear_loss_share))
 
 
-@dataclass(frozen=True)
+@dataclass
 class DriveModelState:
     """Caller-owned state: the inverter load filter and what the energy account needs (see module doc).
 
@@ -161,6 +161,19 @@ class DriveModelState:
     settling_force_n: float = 0.0
     start_position_m: float = math.nan
     start_adhesion_n: float = math.inf
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, inverter_load_w: float = 0.0, acting_torque_nm: float = 0.0,
+                 acting_force_n: float = 0.0, settling_torque_nm: float = 0.0,
+                 settling_force_n: float = 0.0, start_position_m: float = math.nan,
+                 start_adhesion_n: float = math.inf) -> None:
+        self.inverter_load_w = inverter_load_w
+        self.acting_torque_nm = acting_torque_nm
+        self.acting_force_n = acting_force_n
+        self.settling_torque_nm = settling_torque_nm
+        self.settling_force_n = settling_force_n
+        self.start_position_m = start_position_m
+        self.start_adhesion_n = start_adhesion_n
 
 
 @dataclass(frozen=True)

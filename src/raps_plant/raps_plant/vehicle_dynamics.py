@@ -122,7 +122,7 @@ class Resistance:
         return self.rolling_n + self.aero_n + self.grade_n
 
 
-@dataclass(frozen=True)
+@dataclass
 class VehicleState:
     """Caller-owned state; the work terms let a run audit its mechanical energy."""
 
@@ -133,6 +133,18 @@ class VehicleState:
     rolling_work_j: float = 0.0           # >= 0
     aero_work_j: float = 0.0              # >= 0
     grade_work_j: float = 0.0             # potential energy gained (+ climbing)
+
+    # Written out (not generated) so that mypyc compiles it: see signals.py.
+    def __init__(self, position_m: float = 0.0, speed_mps: float = 0.0, tractive_work_j: float = 0.0,
+                 friction_brake_work_j: float = 0.0, rolling_work_j: float = 0.0,
+                 aero_work_j: float = 0.0, grade_work_j: float = 0.0) -> None:
+        self.position_m = position_m
+        self.speed_mps = speed_mps
+        self.tractive_work_j = tractive_work_j
+        self.friction_brake_work_j = friction_brake_work_j
+        self.rolling_work_j = rolling_work_j
+        self.aero_work_j = aero_work_j
+        self.grade_work_j = grade_work_j
 
 
 class VehicleDynamics:
