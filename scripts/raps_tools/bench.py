@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 
@@ -21,6 +22,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--only", choices=("inprocess", "graph", "bag"), action="append",
                         help="run only these parts (repeatable; default: all)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line last")
+    parser.add_argument("--cpus", type=cpu_list, default=None,
+                        help="run on these CPUs only, e.g. 0 or 0,1 (node processes inherit it, as with "
+                             "taskset); default: all")
+
+
+def cpu_list(text: str) -> set[int]:
+    """``--cpus``: comma-separated CPU numbers this process may run on."""
+    try:
+        cpus = {int(item) for item in text.split(",") if item.strip()}
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be CPU numbers separated by commas, got {text!r}") from None
+    allowed = os.sched_getaffinity(0)
+    if not cpus or not cpus <= allowed:
+        raise argparse.ArgumentTypeError(f"must be a non-empty subset of the CPUs available "
+                                         f"{sorted(allowed)}, got {text!r}")
+    return cpus
 
 
 def _timed(label: str, func, *args) -> dict:
@@ -39,12 +56,19 @@ def main(args: argparse.Namespace) -> int:
     except ValueError as err:
         raise CommandError(str(err)) from None
     results: dict[str, dict] = {}
+    if args.cpus is not None:
+        # On this 2-core VM one core runs the graph faster than two: a wake-up on the other core
+        # costs more than the parallel work it buys (README, "Speed").
+        os.sched_setaffinity(0, args.cpus)
+    cpus = sorted(os.sched_getaffinity(0))
+    print(f"[bench] CPUs {cpus}", file=sys.stderr, flush=True)
     if "inprocess" in parts:
         from raps_tools import engine
         results["inprocess"] = _timed("in-process engine", engine.benchmark, args.mission, args.step_s)
     if "graph" in parts:
         from raps_tools import orchestrator
         results["graph"] = _timed("node graph", orchestrator.benchmark, args.mission, args.step_s)
+        results["graph"]["cpus"] = ",".join(map(str, cpus))
     if "bag" in parts:
         from raps_tools import bag_reader
         n_steps = int(round(7200.0 / args.step_s))
