@@ -1,5 +1,5 @@
 import os
-import sys
+import runpy
 from glob import glob
 
 from setuptools import find_packages, setup
@@ -9,34 +9,8 @@ package_name = 'raps_bms'
 COMPILED = ['battery_pack', 'soc_estimator', 'bms']
 
 
-def compiled_modules(package, modules):
-    """mypyc extensions of ``package``'s model modules, or none (then they install as plain Python).
-
-    scripts/setup installs mypy into .venv before colcon builds, so the in-process engine and the nodes
-    run the compiled modules; the same source runs interpreted where mypyc is missing or RAPS_MYPYC=0.
-    Only a build runs mypyc: colcon also evaluates this file to read the package's metadata. The C
-    sources and mypy's cache go under setup.py's --build-base, away from the source tree.
-    """
-    args = sys.argv[1:]
-    building = {'build', 'build_ext', 'install', 'bdist_wheel'} & set(args)
-    if os.environ.get('RAPS_MYPYC', '1') == '0' or not building:
-        return []
-    try:
-        from mypyc.build import mypycify
-    except ImportError:
-        print(f'{package}: mypyc is not installed; installing plain Python modules', file=sys.stderr)
-        return []
-    build_base = 'build'
-    for i, arg in enumerate(args):
-        if arg == '--build-base' and i + 1 < len(args):
-            build_base = args[i + 1]
-        elif arg.startswith('--build-base='):
-            build_base = arg.split('=', 1)[1]
-    target = os.path.join(build_base, 'mypyc')
-    # --ignore-missing-imports: PyYAML has no type information (its import is typed Any).
-    return mypycify(['--ignore-missing-imports', '--cache-dir', os.path.join(target, 'mypy_cache')]
-                    + [f'{package}/{name}.py' for name in modules],
-                    target_dir=target, group_name=package)
+# mypyc build of the model modules, shared by the three packages; colcon runs setup.py here.
+MYPYC = runpy.run_path(os.path.join('..', 'mypyc_modules.py'))
 
 
 setup(
@@ -51,7 +25,7 @@ setup(
     ],
     # py.typed: mypy reads this package's types when it compiles the packages that import it.
     package_data={package_name: ['py.typed']},
-    ext_modules=compiled_modules(package_name, COMPILED),
+    ext_modules=MYPYC['compiled_modules'](package_name, COMPILED),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='RAPS developers',
