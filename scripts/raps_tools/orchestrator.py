@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import functools
-import importlib
 import json
 import math
 import os
@@ -57,7 +56,7 @@ START_TIMEOUT_S = 60.0
 STALL_TIMEOUT_S = 20.0
 DRAIN_TIMEOUT_S = 2.0
 DEFAULT_WINDOW = 64
-# STEP_QOS depth (100) minus lockstep.TAP_STEPS (16); tests/test_graph_run.py checks the sum.
+# STEP_QOS depth (100) minus lockstep.TAP_STEPS (16); tests/test_graph_tap.py checks it.
 MAX_WINDOW = 84
 LOG_TAIL_LINES = 6
 DIAGNOSTICS_TOPIC = "diagnostics"
@@ -247,11 +246,6 @@ def stop_processes(processes: Sequence[NodeProcess], grace_s: float = STOP_GRACE
                 p.popen.wait(timeout=grace_s)
             except subprocess.TimeoutExpired:
                 pass
-
-
-def _message_class(type_name: str) -> type:
-    package, _, name = type_name.split("/")
-    return getattr(importlib.import_module(f"{package}.msg"), name)
 
 
 class _Slot:

@@ -18,11 +18,11 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
   :mod:`raps_plant.msg_conversion`, so no Python message object is built per message.
 - ``diagnostics`` carries one DiagnosticStatus per node at 1 Hz of sim time, with deterministic
   values only (so two runs record identical payloads).
-- Recording tap: every step and diagnostics message a node publishes is also kept, as the same CDR bytes, and sent
-  to the recorder in one ``raps_msgs/RecordBatch`` on ``record_tap`` every TAP_STEPS steps, and
-  whenever the clock stops the node (so a batch never waits for a clock that waits for it). The
-  recorder then costs one delivery per node per TAP_STEPS steps instead of one per topic per step,
-  which more than halves the DDS work of a step (docs/DESIGN.md, "Recording").
+- Recording tap: every step and diagnostics message a node publishes is also kept, as the same CDR
+  bytes, and sent to the recorder in one ``raps_msgs/RecordBatch`` on ``record_tap`` every TAP_STEPS
+  steps, and whenever the clock stops the node (so a batch never waits for a clock that waits for
+  it). The recorder then costs one delivery per node per TAP_STEPS steps instead of one per topic
+  per step: 8 of the 19 DDS deliveries a step took before (docs/DESIGN.md, "Topics and recording").
 
 Parameters: each node declares the YAML sections it needs, every field of the section's parameter
 dataclass as a ROS parameter (description with unit, range, read-only), and builds the dataclasses
