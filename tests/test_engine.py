@@ -133,6 +133,19 @@ def test_raps_run_inprocess_through_the_cli(tmp_path, capsys):
     assert kpis["energy_traction_kwh"] < 2e-3 and kpis["energy_regen_kwh"] > 0.0
 
 
+def test_raps_run_takes_the_step_from_the_configuration_unless_given(tmp_path, capsys):
+    from raps_tools import cli
+    mission = tmp_path / "m.yaml"
+    mission.write_text("mission:\n  name: tiny\n  phases:\n    - {kind: work_stop, duration_s: 6.0}\n")
+    config = tmp_path / "vehicle.yaml"
+    config.write_text(engine.DEFAULT_CONFIG.read_text().replace("step_s: 0.1", "step_s: 0.5", 1))
+    for extra, step in (([], 0.5), (["--step-s", "0.2"], 0.2)):
+        assert cli.main(["run", "--engine", "inprocess", "--mission", str(mission), "--config", str(config),
+                         *extra]) == 0
+        # the 6 s stop, plus the step that reports the mission finished
+        assert f"step {step:g} s ({round(6.0 / step) + 1} steps)" in capsys.readouterr().out
+
+
 @pytest.mark.parametrize("chunk_rows", [1, 7, 100_000])
 def test_chunked_recording_equals_the_samples(config, monkeypatch, chunk_rows):
     """The recorder converts every CHUNK_ROWS rows; any chunking gives the values the signals held."""

@@ -262,9 +262,10 @@ def main(args: argparse.Namespace) -> int:
     except ValueError as err:
         raise CommandError(str(err)) from None
     gradient = args.gradient_permille
-    series, kpis = run(mission, gradient_permille=gradient, step_s=args.step_s, config=cfg)
+    step_s = cfg.step_s if args.step_s is None else args.step_s
+    series, kpis = run(mission, gradient_permille=gradient, step_s=step_s, config=cfg)
     m_grad = mission.gradient_permille if gradient is None else gradient
-    print(f"mission {mission.name} at {m_grad:g} permille, step {args.step_s:g} s "
+    print(f"mission {mission.name} at {m_grad:g} permille, step {step_s:g} s "
           f"({len(series['time_s']) - 1} steps), in-process engine")
     kpi.print_summary(kpis, args.json)
     return 0

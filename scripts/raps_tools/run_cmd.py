@@ -52,8 +52,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--gradient-permille', type=_finite_float, default=None, metavar='X',
                         help='track gradient in per mille, positive uphill (default: the '
                              "mission's own, 0 for the built-in missions)")
-    parser.add_argument('--step-s', type=positive_float, default=0.1, metavar='DT',
-                        help='simulation step in seconds (default: %(default)s)')
+    parser.add_argument('--step-s', type=positive_float, default=None, metavar='DT',
+                        help="simulation step in seconds (default: the configuration's sim.step_s, "
+                             '0.1 in apla100e.yaml)')
     parser.add_argument('--out', metavar='DIR', default=None,
                         help='output directory for the bag and the report '
                              '(default: chosen by the engine under runs/)')
