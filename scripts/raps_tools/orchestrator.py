@@ -578,7 +578,7 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
     # A mission file is handed to the node by absolute path: the nodes do not share our cwd rules.
     mission_ref = str(Path(args.mission).resolve()) if Path(args.mission).suffix in (".yaml", ".yml") \
         or Path(args.mission).exists() else args.mission
-    step_s = args.step_s if args.step_s is not None else engine.load_config(params_file).step_s
+    step_s = args.step_s if args.step_s is not None else _config_step_s(params_file)
     gradient = float(mission.gradient_permille)
     overrides = {
         "energy_supervisor": {"mission.name": mission_ref, "mission.gradient_permille": gradient},
@@ -594,6 +594,16 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
 
 
 @functools.cache
+def _config_step_s(params_file: Path) -> float:
+    """The configuration's ``sim.step_s`` alone: every other value is the nodes' to validate, so a bad
+    one fails in the node that owns it, as a real deployment would."""
+    from raps_plant.parameters import load_parameter_file
+    value = load_parameter_file(params_file).get("sim", {}).get("step_s")
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not (math.isfinite(value) and value > 0):
+        raise ValueError(f"{params_file}: sim.step_s = {value!r} must be a number > 0")
+    return float(value)
+
+
 def _co2_factor(params_file: Path) -> float:
     """The genset's CO2 per kg of fuel of a parameter file (read once per run, not per vehicle)."""
     from raps_tools import engine
