@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import operator
 import struct
 from typing import Any
 
@@ -301,15 +302,36 @@ class SignalCodec:
         self._coerce = tuple(_COERCE[fields[name]] for name in self.names)
         self.signal_cls = signal_cls
         self.frame_id = frame_id
-        self.codec = CdrCodec(_kinds_of(msg_cls))
+        kinds = _kinds_of(msg_cls)
+        self.codec = CdrCodec(kinds)
+        # Every field after the header fixed in size (all raps_msgs types but MissionPhase): with the
+        # frame_id fixed too, the whole message is one struct, packed and unpacked in one call (a node
+        # codes ~18 messages a step). Anything else takes the general path.
+        self._whole: struct.Struct | None = None
+        if len(self.names) > 1 and not any(kind in ("s", "F") for kind in kinds[3:]):
+            frame = frame_id.encode()
+            self._frame = (len(frame) + 1, frame + b"\x00")
+            tail, _ = self.codec._fixed(2, 8 + 4 + len(frame) + 1)
+            self._whole = struct.Struct(f"<iII{len(frame) + 1}s" + tail.format[1:])
+            self._values = operator.attrgetter(*self.names)
 
     def encode(self, signal: Any, stamp_ns: int) -> bytes:
         sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
+        if self._whole is not None:
+            try:
+                return _CDR_LE + self._whole.pack(sec, nanosec, *self._frame, *self._values(signal))
+            except struct.error:
+                pass  # a value of another type than its field (e.g. 1.0 for an int): coerce below
         values = [sec, nanosec, self.frame_id]
         values.extend(coerce(getattr(signal, name)) for name, coerce in zip(self.names, self._coerce))
         return self.codec.encode(values)
 
     def decode(self, data: bytes) -> Any:
+        whole = self._whole
+        if whole is not None and data[1] == 1 and len(data) >= 4 + whole.size:
+            values = whole.unpack_from(data, 4)
+            if values[2] == self._frame[0] and values[3] == self._frame[1]:
+                return self.signal_cls(*values[4:])
         return self.signal_cls(*self.codec.decode(data)[3:])
 
 

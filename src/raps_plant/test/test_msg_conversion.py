@@ -12,6 +12,7 @@ rclpy_serialization = pytest.importorskip("rclpy.serialization")
 raps_msgs = pytest.importorskip("raps_msgs.msg")
 from nav_msgs.msg import Odometry  # noqa: E402
 from sensor_msgs.msg import BatteryState  # noqa: E402
+import std_msgs.msg as std_msgs  # noqa: E402
 
 serialize, deserialize = rclpy_serialization.serialize_message, rclpy_serialization.deserialize_message
 STAMP_NS = 1_234_567_890_123
@@ -121,3 +122,25 @@ def test_diagnostic_array_codec_matches_rclpy_with_zero_padding():
         assert deserialize(data, DiagnosticArray) == msg
     assert mc.encode_diagnostic_array(array) == mc.encode_diagnostic_array(deserialize(
         mc.encode_diagnostic_array(array), DiagnosticArray))
+
+
+@pytest.mark.parametrize("msg_cls, signal", CASES, ids=lambda c: getattr(c, "__name__", ""))
+def test_whole_message_struct_equals_the_general_codec(msg_cls, signal):
+    codec = mc.SignalCodec(msg_cls, type(signal))
+    general = codec.codec.encode([1234, 567_890_123, ""] + [c(getattr(signal, n))
+                                                            for n, c in zip(codec.names, codec._coerce)])
+    assert codec.encode(signal, STAMP_NS) == general
+    assert repr(codec.decode(general)) == repr(signal)
+    assert repr(codec.decode(general + b"\x00\x00\x00")) == repr(signal)   # as Fast DDS pads it
+    with_frame = serialize(mc.to_msg(signal, msg_cls(header=std_msgs.Header(frame_id="base_link")), STAMP_NS))
+    assert repr(codec.decode(with_frame)) == repr(signal)                   # another frame: general path
+
+
+def test_whole_message_struct_coerces_a_value_of_another_type():
+    import types
+    codec = mc.SignalCodec(raps_msgs.DriveState, signals.DriveState)
+    good = signals.DriveState(mode=2, torque_nm=3.0)
+    # duck-typed: a compiled DriveState itself refuses 2.0 for its int field
+    odd = types.SimpleNamespace(**{name: getattr(good, name) for name in codec.names})
+    odd.mode, odd.torque_nm = 2.0, 3
+    assert codec.encode(odd, STAMP_NS) == codec.encode(good, STAMP_NS)
