@@ -1,4 +1,4 @@
-"""Test-session set-up for tests/.
+"""Test-session set-up for every test: tests/ and each package's src/<pkg>/test.
 
 The rule: tests import Python from the working tree, node processes run the built workspace.
 
@@ -23,7 +23,7 @@ import random
 import sys
 from pathlib import Path
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parent
 SOURCE_DIRS = (
     ROOT / 'src' / 'raps_plant',
     ROOT / 'src' / 'raps_bms',
