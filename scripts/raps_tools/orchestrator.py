@@ -59,7 +59,7 @@ DEFAULT_WINDOW = 64
 # STEP_QOS depth (100) minus lockstep.TAP_STEPS (16); tests/test_graph_tap.py checks it.
 MAX_WINDOW = 84
 LOG_TAIL_LINES = 6
-DIAGNOSTICS_TOPIC = "diagnostics"
+DIAGNOSTICS_TOPIC = msg_conversion.DIAGNOSTICS_TOPIC
 CLOCK_TOPIC = "/clock"
 PHASE_TOPIC = "mission/phase"
 

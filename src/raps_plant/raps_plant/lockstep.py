@@ -61,7 +61,7 @@ STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPol
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = CLOCK_QOS
-DIAGNOSTICS_TOPIC = "diagnostics"
+DIAGNOSTICS_TOPIC = msg_conversion.DIAGNOSTICS_TOPIC
 STEP_PARAMETER = "sim.step_s"
 SPIN_TIMEOUT_S = 0.25
 TAP_STEPS = 16
@@ -156,7 +156,6 @@ class LockstepNode(Node):
         self._tap_topics: list[str] = []
         self._tap_messages: list[bytes] = []
         self._tap_steps = 0
-        self._tap_stamp_ns = 0
         self._pending: dict[int, dict[str, Any]] = {}
         self._next_k = 0
         self._horizon_ns = -1
@@ -268,6 +267,8 @@ class LockstepNode(Node):
                 self.state, result = self.component.step(self.state, dt_s=self.dt_s, **got)
             self._publish(result, t_ns)
             self._next_k += 1
+            if self._tap_steps >= TAP_STEPS:
+                self._flush_tap()
 
     def _publish(self, result: Any, t_ns: int) -> None:
         topics, messages = self._tap_topics, self._tap_messages
@@ -283,17 +284,15 @@ class LockstepNode(Node):
             pub.publish(data)
             topics.append(out.topic)
             messages.append(wire_bytes(data))
-        self._tap_stamp_ns = t_ns
         self._tap_steps += 1
-        if self._tap_steps >= TAP_STEPS:
-            self._flush_tap()
 
     def _flush_tap(self) -> None:
         """Send the step messages kept since the last batch to the recorder (module docstring)."""
         if not self._tap_messages:
             return
+        # Called once step k - 1 is published (TAP_STEPS reached, or the clock stops step k).
         self._tap_pub.publish(msg_conversion.encode_record_batch(
-            self._tap_stamp_ns, self._tap_topics, self._tap_messages))
+            (self._next_k - 1) * self.dt_ns, self._tap_topics, self._tap_messages))
         self._tap_topics = []
         self._tap_messages = []
         self._tap_steps = 0

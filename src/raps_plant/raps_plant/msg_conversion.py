@@ -191,6 +191,19 @@ _U32 = struct.Struct("<I")
 _STAMP = struct.Struct("<iI")
 
 
+def _cdr_string(text: str, pos: int) -> tuple[bytes, int]:
+    """A CDR string at payload offset ``pos``: (bytes with the alignment padding, new offset)."""
+    raw = text.encode()
+    pad = -pos % 4
+    return b"\x00" * pad + _U32.pack(len(raw) + 1) + raw + b"\x00", pos + pad + 5 + len(raw)
+
+
+def _cdr_count(count: int, pos: int) -> tuple[bytes, int]:
+    """A sequence length at payload offset ``pos``: (bytes with the alignment padding, new offset)."""
+    pad = -pos % 4
+    return b"\x00" * pad + _U32.pack(count), pos + pad + 4
+
+
 class CdrCodec:
     """Encode/decode one message layout, given as a flat list of field kinds (``struct`` codes,
     ``"s"`` string, ``"F"`` sequence of float32, ``"36d"`` a double[36] array)."""
@@ -240,15 +253,14 @@ class CdrCodec:
                 pos += size
                 i += n
                 continue
-            pad = -pos % 4
             if kind == "s":
-                text = values[i].encode()
-                parts.append(b"\x00" * pad + _U32.pack(len(text) + 1) + text + b"\x00")
-                pos += pad + 5 + len(text)
+                chunk, pos = _cdr_string(values[i], pos)
+                parts.append(chunk)
             else:
                 seq = values[i]
-                parts.append(b"\x00" * pad + _U32.pack(len(seq)) + struct.pack(f"<{len(seq)}f", *seq))
-                pos += pad + 4 + 4 * len(seq)
+                chunk, pos = _cdr_count(len(seq), pos)
+                parts.append(chunk + struct.pack(f"<{len(seq)}f", *seq))
+                pos += 4 * len(seq)
             i += 1
         return b"".join(parts)
 
@@ -383,27 +395,15 @@ def encode_battery_state(pack: signals.PackState, stamp_ns: int, *, ros_current_
          float(pack.soc_estimated), status, _HEALTH_UNKNOWN, _TECHNOLOGY_LIFE, True, [], [], "", ""])
 
 
-def _cdr_string(text: str, pos: int) -> tuple[bytes, int]:
-    """A CDR string at payload offset ``pos``: (bytes with the alignment padding, new offset)."""
-    raw = text.encode()
-    pad = -pos % 4
-    return b"\x00" * pad + _U32.pack(len(raw) + 1) + raw + b"\x00", pos + pad + 5 + len(raw)
-
-
 def encode_diagnostic_array(msg: Any) -> bytes:
     """diagnostic_msgs/DiagnosticArray CDR from a message object, padding zeroed.
 
     ``rclpy.serialization.serialize_message`` leaves stale bytes in the alignment padding of this
     string-heavy type, so two runs would record different bytes for the same values.
     """
-    parts = [_CDR_LE, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec)]
-    pos = 8
-    for text in (msg.header.frame_id,):
-        chunk, pos = _cdr_string(text, pos)
-        parts.append(chunk)
-    pad = -pos % 4
-    parts.append(b"\x00" * pad + _U32.pack(len(msg.status)))
-    pos += pad + 4
+    frame, pos = _cdr_string(msg.header.frame_id, 8)
+    count, pos = _cdr_count(len(msg.status), pos)
+    parts = [_CDR_LE, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec), frame, count]
     for status in msg.status:
         parts.append(bytes(status.level) if isinstance(status.level, (bytes, bytearray))
                      else struct.pack("<B", status.level))
@@ -411,9 +411,8 @@ def encode_diagnostic_array(msg: Any) -> bytes:
         for text in (status.name, status.message, status.hardware_id):
             chunk, pos = _cdr_string(text, pos)
             parts.append(chunk)
-        pad = -pos % 4
-        parts.append(b"\x00" * pad + _U32.pack(len(status.values)))
-        pos += pad + 4
+        chunk, pos = _cdr_count(len(status.values), pos)
+        parts.append(chunk)
         for pair in status.values:
             for text in (pair.key, pair.value):
                 chunk, pos = _cdr_string(text, pos)
@@ -424,24 +423,22 @@ def encode_diagnostic_array(msg: Any) -> bytes:
 # raps_msgs/RecordBatch (lockstep.py, orchestrator.py): header, string[] topics, uint32[] sizes,
 # uint8[] data. Offsets are counted from the end of the 4-byte encapsulation header.
 RECORD_TAP_TOPIC = "record_tap"
+DIAGNOSTICS_TOPIC = "diagnostics"
 
 
 def encode_record_batch(stamp_ns: int, topics: list[str], messages: list[bytes]) -> bytes:
     """RecordBatch CDR of ``messages`` (CDR bytes each) published on ``topics``; header stamp ``stamp_ns``."""
     sec, nanosec = divmod(int(stamp_ns), NS_PER_S)
-    # Header with an empty frame_id: 13 bytes, then the topics sequence at offset 16.
-    parts = [_CDR_LE, _STAMP.pack(sec, nanosec), b"\x01\x00\x00\x00\x00\x00\x00\x00",
-             _U32.pack(len(topics))]
-    pos = 20
+    frame, pos = _cdr_string("", 8)
+    count, pos = _cdr_count(len(topics), pos)
+    parts = [_CDR_LE, _STAMP.pack(sec, nanosec), frame, count]
     for topic in topics:
-        text = topic.encode()
-        pad = -pos % 4
-        parts.append(b"\x00" * pad + _U32.pack(len(text) + 1) + text + b"\x00")
-        pos += pad + 5 + len(text)
-    pad = -pos % 4
+        chunk, pos = _cdr_string(topic, pos)
+        parts.append(chunk)
     sizes = [len(m) for m in messages]
-    parts.append(b"\x00" * pad + _U32.pack(len(sizes)) + struct.pack(f"<{len(sizes)}I", *sizes)
-                 + _U32.pack(sum(sizes)))
+    count, pos = _cdr_count(len(sizes), pos)
+    # uint32 sizes keep the offset 4-aligned, so the data count follows without padding.
+    parts.append(count + struct.pack(f"<{len(sizes)}I", *sizes) + _U32.pack(sum(sizes)))
     parts.extend(messages)
     return b"".join(parts)
 
