@@ -1,8 +1,11 @@
 """Issue 4: the recorder's tap (raps_msgs/RecordBatch on record_tap) records exactly what the nodes
-publish: a separate subscriber on the topics themselves receives the same bytes the bag holds."""
+publish: a separate subscriber on the topics themselves receives the same bytes the bag holds, with
+the default best-effort step topics and with ``--reliable``."""
 from __future__ import annotations
 
 import time
+
+import pytest
 
 import graph_testing as gt
 import ros_helpers
@@ -14,7 +17,7 @@ import rclpy
 from rclpy.node import Node
 from nav_msgs.msg import Odometry
 from raps_msgs.msg import MissionPhase, PackState
-from raps_plant.lockstep import STEP_QOS
+from raps_plant import lockstep
 from raps_plant.msg_conversion import cdr_stamp_ns
 
 rclpy.init()
@@ -24,7 +27,8 @@ def keep(topic, data):
     out.write(f"{topic} {cdr_stamp_ns(data)} {bytes(data).hex()}\\n")
     out.flush()
 for topic, cls in (("/odom", Odometry), ("/battery/pack", PackState), ("/mission/phase", MissionPhase)):
-    node.create_subscription(cls, topic, lambda data, topic=topic: keep(topic, data), STEP_QOS, raw=True)
+    node.create_subscription(cls, topic, lambda data, topic=topic: keep(topic, data),
+                             getattr(lockstep, sys.argv[2]), raw=True)
 print("listening", flush=True)
 try:
     rclpy.spin(node)
@@ -33,13 +37,17 @@ except KeyboardInterrupt:
 """
 
 
-def test_bag_holds_the_bytes_published_on_the_topics(tmp_path):
+@pytest.mark.parametrize("options, listener_qos", [([], "BEST_EFFORT_STEP_QOS"),
+                                                   (["--reliable"], "STEP_QOS")])
+def test_bag_holds_the_bytes_published_on_the_topics(tmp_path, options, listener_qos):
     mission = gt.write_mission(tmp_path)
     heard = tmp_path / "heard.txt"
     env = gt.environment(test_index=40)
-    with ros_helpers.started(ros_helpers.python_command(LISTENER) + [str(heard)], env=env) as listener:
+    with ros_helpers.started(ros_helpers.python_command(LISTENER) + [str(heard), listener_qos],
+                             env=env) as listener:
         assert listener.stdout.readline().strip() == "listening"
-        completed = gt.run_raps(["--mission", str(mission), "--out", str(tmp_path / "run")], test_index=40)
+        completed = gt.run_raps(["--mission", str(mission), "--out", str(tmp_path / "run")] + options,
+                                test_index=40)
         assert completed.returncode == 0, completed.stderr
         time.sleep(0.5)
     recorded = {(m.topic, m.log_time_ns): m.data
@@ -53,12 +61,14 @@ def test_bag_holds_the_bytes_published_on_the_topics(tmp_path):
             continue  # run ahead of the last step within the clock window: published, not recorded
         assert recorded[(topic, int(stamp))].hex() == data, (topic, stamp)
         by_topic[topic] = by_topic.get(topic, 0) + 1
-    # The listener matched during the nodes' start-up; TRANSIENT_LOCAL gives it what came before.
     assert set(by_topic) == {"/odom", "/battery/pack", "/mission/phase"}, by_topic
-    assert min(by_topic.values()) > 0.5 * len(recorded) / 3
+    if options:
+        # The listener matched during the nodes' start-up; TRANSIENT_LOCAL gives it what came before.
+        assert min(by_topic.values()) > 0.5 * len(recorded) / 3
 
 
 def test_window_fits_the_step_history():
     from raps_plant import lockstep
     assert orchestrator.MAX_WINDOW == lockstep.STEP_QOS.depth - lockstep.TAP_STEPS
+    assert lockstep.BEST_EFFORT_STEP_QOS.depth == lockstep.STEP_QOS.depth
     assert orchestrator.DEFAULT_WINDOW <= orchestrator.MAX_WINDOW

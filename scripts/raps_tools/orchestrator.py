@@ -19,8 +19,15 @@ The orchestrator is the only publisher of ``/clock`` and the recorder of every t
   message's stamp at a fixed offset and writes the bytes unchanged on the message's own topic; only
   MissionPhase is deserialized (for ``finished``). Diagnostics come the same way (a KEEP_LAST 10
   subscription of its own would lose some while the nodes run ahead).
-- Start-up needs no handshake: every topic is TRANSIENT_LOCAL, so whatever a node publishes before
-  a peer's subscription matched is delivered on matching. The clock ``t_0`` is published at once.
+- Start gate: the first clock waits until every node's ``lockstep/links`` report shows each of its
+  step publishers matched with every subscription the nodes report on that topic (and the tap
+  with the recorder), each subscription with its publisher, and the recorder's tap subscriptions
+  with every node: with best-effort step topics (the default; ``--reliable`` and ``--realtime``
+  use RELIABLE/TRANSIENT_LOCAL) a message to a subscription not yet matched would be lost.
+- Scheduling (Linux): a run flat out puts the graph under SCHED_BATCH, the policy for throughput
+  work: a woken node waits for the running one to block instead of preempting it, so a node
+  publishes its step's messages in one go and its peers take them in one go (a quarter faster on
+  the 2-core machine here; README "Speed"). ``--realtime`` keeps the normal policy.
 - The run ends at the first step whose MissionPhase says ``finished`` (per vehicle; the in-process
   engine ends at the same step). Later steps (run ahead within the window) are not recorded.
 - Supervision: a node that exits or dies stops the run within a poll period, with "node <name>
@@ -129,6 +136,7 @@ class GraphConfig:
     max_steps: int | None = None
     start_timeout_s: float = START_TIMEOUT_S
     stall_timeout_s: float = STALL_TIMEOUT_S
+    best_effort: bool = True
 
     def __post_init__(self) -> None:
         if not 1 <= self.window <= MAX_WINDOW:
@@ -266,7 +274,9 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
     from rclpy.task import Future
     from raps_msgs.msg import MissionPhase, RecordBatch
     from raps_plant import signals
-    from raps_plant.lockstep import CLOCK_QOS, DIAGNOSTICS_QOS, STEP_QOS
+    from diagnostic_msgs.msg import DiagnosticArray
+    from raps_plant.lockstep import (BEST_EFFORT_STEP_QOS, CLOCK_QOS, DIAGNOSTICS_QOS, LINKS_QOS,
+                                     LINKS_TOPIC, STEP_QOS)
     from rosgraph_msgs.msg import Clock
 
     step_topics = tuple(msg_conversion.STEP_TOPICS)
@@ -274,6 +284,7 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
     phase_codec = msg_conversion.SignalCodec(MissionPhase, signals.MissionPhase)
     n_nodes = len(cfg.nodes)
     dt_ns = cfg.dt_ns
+    step_qos = BEST_EFFORT_STEP_QOS if cfg.best_effort else STEP_QOS
 
     class Recorder(Node):
         def __init__(self) -> None:
@@ -301,24 +312,60 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
             self._clock_msg = Clock()
             self._clock_pub = self.create_publisher(Clock, CLOCK_TOPIC, CLOCK_QOS)
             writer.add_topic(CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", [CLOCK_QOS])
+            self.links: dict[str, dict[str, int]] = {}   # node -> {"publisher /t": matched, ...}
+            self.tap_subs = []
+            self.wall_start = math.inf   # set when step 0 is in: discovery is not sim time
             for v, ns in enumerate(cfg.namespaces):
                 full_names = {}
                 for topic in step_topics:
                     full_names[topic] = full = vehicle_topic(ns, topic)
-                    writer.add_topic(full, msg_conversion.STEP_TOPICS[topic][0], [STEP_QOS])
+                    writer.add_topic(full, msg_conversion.STEP_TOPICS[topic][0], [step_qos])
                 full_names[DIAGNOSTICS_TOPIC] = full = vehicle_topic(ns, DIAGNOSTICS_TOPIC)
                 writer.add_topic(full, "diagnostic_msgs/msg/DiagnosticArray",
                                  [DIAGNOSTICS_QOS] * n_nodes)
-                self.create_subscription(RecordBatch, vehicle_topic(ns, msg_conversion.RECORD_TAP_TOPIC),
-                                         functools.partial(self._on_batch, v, full_names),
-                                         STEP_QOS, raw=True)
+                self.tap_subs.append(self.create_subscription(
+                    RecordBatch, vehicle_topic(ns, msg_conversion.RECORD_TAP_TOPIC),
+                    functools.partial(self._on_batch, v, full_names), step_qos, raw=True))
+                self.create_subscription(DiagnosticArray, vehicle_topic(ns, LINKS_TOPIC),
+                                         self._on_links, LINKS_QOS)
             self.create_timer(POLL_PERIOD_S, self._supervise)
             if cfg.realtime:
-                self.wall_start = math.inf   # set when step 0 is in: discovery is not sim time
                 self.create_timer(min(cfg.step_s, POLL_PERIOD_S) / 2.0, self._realtime_tick)
-                self._publish_clock(0)
-            else:
-                self._publish_clock(cfg.window - 1)
+
+        # -- start gate -------------------------------------------------------------------
+        def _on_links(self, msg: Any) -> None:
+            for status in msg.status:
+                self.links[status.name] = {kv.key: int(kv.value) for kv in status.values}
+            self._start_when_linked()
+
+        def unlinked(self) -> list[str]:
+            """Why the graph may not start yet (empty once every step link is matched)."""
+            problems = [f"{n_nodes * len(cfg.namespaces) - len(self.links)} of "
+                        f"{n_nodes * len(cfg.namespaces)} nodes have not reported their links"] \
+                if len(self.links) < n_nodes * len(cfg.namespaces) else []
+            wanted: dict[str, int] = {}   # topic -> subscriptions the nodes and the recorder hold
+            for links in self.links.values():
+                for key in links:
+                    if key.startswith("subscription "):
+                        topic = key.split(" ", 1)[1]
+                        wanted[topic] = wanted.get(topic, 0) + 1
+            for sub in self.tap_subs:
+                wanted[sub.topic_name] = wanted.get(sub.topic_name, 0) + 1
+                if sub.get_publisher_count() < n_nodes:
+                    problems.append(f"recorder subscription {sub.topic_name} matched "
+                                    f"{sub.get_publisher_count()} of {n_nodes} nodes")
+            for node, links in sorted(self.links.items()):
+                for key, matched in sorted(links.items()):
+                    kind, topic = key.split(" ", 1)
+                    need = wanted.get(topic, 0) if kind == "publisher" else 1
+                    if matched < need:
+                        problems.append(f"{node} {kind} {topic} matched {matched} of {need}")
+            return problems
+
+        def _start_when_linked(self) -> None:
+            if self.published_k >= 0 or self.unlinked():
+                return
+            self._publish_clock(0 if cfg.realtime else cfg.window - 1)
 
         # -- clock ------------------------------------------------------------------------
         def _publish_clock(self, k: int) -> None:
@@ -464,14 +511,18 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
                                  + (f"; its last output:\n{tail}" if tail else ""))
                     return
             self._check_drained()
+            self._start_when_linked()
             now = time.monotonic()
             if self.committed == 0 and now - self.started > cfg.start_timeout_s:
+                why = "; ".join(self.unlinked()) if self.published_k < 0 else self.missing()
                 self._finish("timeout", EXIT_TIMEOUT, f"the graph did not start within "
-                             f"{cfg.start_timeout_s:g} s: {self.missing()}")
+                             f"{cfg.start_timeout_s:g} s: {why}")
             elif self.committed > 0 and self.draining_since is None \
                     and now - self.last_progress > cfg.stall_timeout_s:
                 self._finish("timeout", EXIT_TIMEOUT, f"no step for {cfg.stall_timeout_s:g} s "
-                             f"at t = {self.next_commit_ns / NS_PER_S:g} s: {self.missing()}")
+                             f"at t = {self.next_commit_ns / NS_PER_S:g} s: {self.missing()}"
+                             + ("; with best-effort step topics a lost message stops the graph: "
+                                "try --reliable" if cfg.best_effort else ""))
 
         def missing(self) -> str:
             slot = self.pending.get(self.next_commit_ns, _Slot())
@@ -500,7 +551,8 @@ def run_graph(cfg: GraphConfig) -> RunResult:
             if ns:
                 args += ["-r", f"__ns:={ns}"]
             args += ["--params-file", str(cfg.params_file), "-p", "use_sim_time:=true",
-                     "-p", f"sim.step_s:={ros_value(float(cfg.step_s))}"]
+                     "-p", f"sim.step_s:={ros_value(float(cfg.step_s))}",
+                     "-p", f"sim.best_effort:={ros_value(cfg.best_effort)}"]
             for name, value in cfg.overrides.get(spec.name, {}).items():
                 args += ["-p", f"{name}:={ros_value(value)}"]
             log = cfg.log_dir / f"{ns.strip('/').replace('/', '_') or 'root'}_{spec.name}.log"
@@ -510,6 +562,7 @@ def run_graph(cfg: GraphConfig) -> RunResult:
     writer = BagWriter(cfg.bag_dir)
     previous_handlers = {}
     recorder = None
+    policy = None if cfg.realtime else _batch_scheduling()
     try:
         recorder = _make_recorder(cfg, writer, processes)
 
@@ -538,6 +591,8 @@ def run_graph(cfg: GraphConfig) -> RunResult:
         writer.close()
         for signum, handler in previous_handlers.items():
             signal.signal(signum, handler)
+        if policy is not None:
+            os.sched_setscheduler(0, *policy)
         if recorder is not None:
             recorder.destroy_node()
         rclpy.try_shutdown()
@@ -550,6 +605,17 @@ def run_graph(cfg: GraphConfig) -> RunResult:
                   "stepping_s": recorder.last_commit_at - recorder.first_commit_at,
                   "recorder_bag_write_s": recorder.write_s,
                   "stop_nodes_s": stop_s, **cpu})
+
+
+def _batch_scheduling() -> tuple[int, Any] | None:
+    """Put this thread (and so every node it starts) under SCHED_BATCH; the policy to restore after,
+    or None where that is not possible (not Linux). See the module docstring, "Scheduling"."""
+    try:
+        previous = (os.sched_getscheduler(0), os.sched_getparam(0))
+        os.sched_setscheduler(0, os.SCHED_BATCH, os.sched_param(0))
+    except (AttributeError, OSError):
+        return None
+    return previous
 
 
 # --- `raps run` (graph engine) -----------------------------------------------------------------
@@ -589,6 +655,7 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
                       namespaces=vehicle_namespaces(args.namespace, args.vehicles),
                       bag_dir=out_dir / "bag", log_dir=out_dir / "logs", overrides=overrides,
                       window=1 if args.realtime else window, realtime=bool(args.realtime),
+                      best_effort=not (args.realtime or getattr(args, "reliable", False)),
                       max_steps=max_steps)
     return cfg, mission
 
@@ -678,7 +745,8 @@ def benchmark(mission: str = "shift_2h", step_s: float = 0.1, *, window: int = D
     """The mission through the graph, recorded, timed; where the wall time goes, by phase."""
     import tempfile
     args = argparse.Namespace(mission=mission, gradient_permille=None, step_s=step_s, config=None,
-                              namespace=None, vehicles=1, realtime=False, out=None, json=False)
+                              namespace=None, vehicles=1, realtime=False, reliable=False, out=None,
+                              json=False)
     with tempfile.TemporaryDirectory(prefix="raps-bench-") as tmp:
         cfg, m = config_from_args(args, Path(out_dir) if out_dir else Path(tmp), window=window)
         result = run_graph(cfg)

@@ -64,6 +64,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='number of vehicles, each in its own namespace (default: %(default)s)')
     parser.add_argument('--realtime', action='store_true',
                         help='pace the simulation clock to wall time instead of running flat out')
+    parser.add_argument('--reliable', action='store_true',
+                        help='step topics RELIABLE and TRANSIENT_LOCAL, as with --realtime, so any '
+                             'subscriber matches them (default without --realtime: BEST_EFFORT, '
+                             'faster; README "Topics")')
     parser.add_argument('--json', action='store_true',
                         help='print the KPIs as one JSON object on stdout')
     parser.add_argument('--config', metavar='FILE', default=None,

@@ -11,9 +11,19 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
   may read an input of the same step instead (``Input.same_step``: the chopper reads t_k's PackState). The
   stamps, not arrival order or the node's wall/ROS clock, decide what is computed, so a run is
   deterministic however the messages interleave.
-- Every topic is RELIABLE and TRANSIENT_LOCAL, so a subscription matched late (discovery is not
-  atomic) still receives what was published before: no start-up handshake is needed and nothing
-  is lost. KEEP_LAST 100 bounds how far the orchestrator may let nodes run ahead.
+- Step topics (and the recording tap) take one of two QoS profiles, by the parameter
+  ``sim.best_effort``. Default (false), for a node run alone and ``raps run --realtime``: RELIABLE
+  and TRANSIENT_LOCAL, which every subscriber matches and a late one still gets the history.
+  ``raps run`` sets it true: BEST_EFFORT and VOLATILE, a third less CPU per step on Fast DDS's
+  shared-memory transport (no reliable writer state or heartbeats; docs/DESIGN.md). Nothing is
+  lost either way: the start gate below means every link is matched before step 0, the window
+  bounds the messages in flight below the KEEP_LAST 100 history, and shared memory drops nothing
+  that fits. With best effort, a step output nobody subscribes to is not published at all (the
+  recorder gets it through the tap), as drivers do with ``get_subscription_count()``.
+- Start gate: until the first ``/clock`` arrives, a node publishes on ``lockstep/links`` (reliable,
+  latched) how many peers each of its step publishers and subscriptions has matched. The
+  orchestrator publishes the first clock only once every publisher has matched every subscription
+  the nodes report for its topic, so no step-0 message can go to a subscription not yet matched.
 - Step topics travel as CDR bytes (raw publish and subscribe) encoded by
   :mod:`raps_plant.msg_conversion`, so no Python message object is built per message.
 - ``diagnostics`` carries one DiagnosticStatus per node at 1 Hz of sim time, with deterministic
@@ -43,6 +53,7 @@ from typing import Any, Callable, Mapping, Sequence
 import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
+from rclpy.clock import Clock as RclpyClock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.task import Future
@@ -58,11 +69,19 @@ EXIT_BAD_PARAMETER = 2
 
 STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                       depth=100, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BEST_EFFORT_STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
+                                  history=HistoryPolicy.KEEP_LAST, depth=STEP_QOS.depth,
+                                  durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_QOS = CLOCK_QOS
+LINKS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                       depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 DIAGNOSTICS_TOPIC = msg_conversion.DIAGNOSTICS_TOPIC
+LINKS_TOPIC = "lockstep/links"
+LINKS_PERIOD_S = 0.05
 STEP_PARAMETER = "sim.step_s"
+BEST_EFFORT_PARAMETER = "sim.best_effort"
 SPIN_TIMEOUT_S = 0.25
 TAP_STEPS = 16
 
@@ -139,6 +158,8 @@ class LockstepNode(Node):
         super().__init__(node_name, **node_kwargs)
         self.params = self._declare_sections(sections)
         self.dt_s = self._declare_step()
+        self.best_effort = self._declare_best_effort()
+        step_qos = BEST_EFFORT_STEP_QOS if self.best_effort else STEP_QOS
         self.dt_ns = int(round(self.dt_s * NS_PER_S))
         try:
             self.component = self.make_component(self.params)
@@ -148,11 +169,11 @@ class LockstepNode(Node):
         self.state = self.component.initial_state()
         self._step_inputs = tuple(inputs)
         self._step_outputs = tuple(outputs)
-        self._step_pubs = tuple(self.create_publisher(out.msg_type, out.topic, STEP_QOS)
+        self._step_pubs = tuple(self.create_publisher(out.msg_type, out.topic, step_qos)
                                  for out in self._step_outputs)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
                                                       DIAGNOSTICS_QOS)
-        self._tap_pub = self.create_publisher(RecordBatch, msg_conversion.RECORD_TAP_TOPIC, STEP_QOS)
+        self._tap_pub = self.create_publisher(RecordBatch, msg_conversion.RECORD_TAP_TOPIC, step_qos)
         self._tap_topics: list[str] = []
         self._tap_messages: list[bytes] = []
         self._tap_steps = 0
@@ -160,12 +181,18 @@ class LockstepNode(Node):
         self._next_k = 0
         self._horizon_ns = -1
         self._next_diagnostics_ns = 0
-        for inp in self._step_inputs:
+        self._step_subs = tuple(
             self.create_subscription(inp.msg_type, inp.topic,
                                      functools.partial(self._on_input, inp.keyword, inp.decode,
                                                        0 if inp.same_step else self.dt_ns),
-                                     STEP_QOS, raw=True)
+                                     step_qos, raw=True)
+            for inp in self._step_inputs)
         self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
+        self._links_pub = self.create_publisher(DiagnosticArray, LINKS_TOPIC, LINKS_QOS)
+        self._links_sent: list[tuple[str, str]] | None = None
+        # Wall time: sim time stands still until the first clock, which waits for these reports.
+        self._links_timer = self.create_timer(LINKS_PERIOD_S, self._report_links,
+                                              clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
 
     # --- parameters -------------------------------------------------------------------------
 
@@ -230,10 +257,41 @@ class LockstepNode(Node):
                                  " (simulation step [s])")
         return float(value)
 
+    def _declare_best_effort(self) -> bool:
+        value = self.declare_parameter(BEST_EFFORT_PARAMETER, False, ParameterDescriptor(
+            description="step topics BEST_EFFORT/VOLATILE (raps run) instead of RELIABLE/"
+                        "TRANSIENT_LOCAL", dynamic_typing=True, read_only=True)).value
+        if not isinstance(value, bool):
+            raise ParameterError(f"{BEST_EFFORT_PARAMETER} = {value!r} is not allowed: one of true, false")
+        return value
+
+    # --- start gate ---------------------------------------------------------------------------
+
+    def links(self) -> list[tuple[str, str]]:
+        """("publisher <topic>" | "subscription <topic>", matched peer count) of every step link."""
+        pubs = self._step_pubs + (self._tap_pub,)
+        return ([(f"publisher {p.topic_name}", str(p.get_subscription_count())) for p in pubs]
+                + [(f"subscription {s.topic_name}", str(s.get_publisher_count()))
+                   for s in self._step_subs])
+
+    def _report_links(self) -> None:
+        links = self.links()
+        if links == self._links_sent:
+            return
+        array = DiagnosticArray()
+        array.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
+                                         message="matched peers per step link",
+                                         values=[KeyValue(key=k, value=v) for k, v in links])]
+        self._links_pub.publish(array)
+        self._links_sent = links
+
     # --- lockstep ---------------------------------------------------------------------------
 
     def _on_clock(self, msg: Clock) -> None:
         stamp = msg.clock.sec * NS_PER_S + msg.clock.nanosec
+        if self._links_timer is not None:
+            self.destroy_timer(self._links_timer)
+            self._links_timer = None
         if stamp > self._horizon_ns:
             self._horizon_ns = stamp
             self._advance()
@@ -279,9 +337,11 @@ class LockstepNode(Node):
             messages.append(wire_bytes(data))
             self._next_diagnostics_ns = (t_ns // NS_PER_S + 1) * NS_PER_S
         results = result if isinstance(result, tuple) else (result,)
+        lazy = self.best_effort
         for out, pub in zip(self._step_outputs, self._step_pubs):
             data = out.encode(results[out.pick], t_ns)
-            pub.publish(data)
+            if not lazy or pub.get_subscription_count():
+                pub.publish(data)
             topics.append(out.topic)
             messages.append(wire_bytes(data))
         self._tap_steps += 1
