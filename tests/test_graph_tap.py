@@ -20,15 +20,24 @@ from raps_msgs.msg import MissionPhase, PackState
 from raps_plant import lockstep
 from raps_plant.msg_conversion import cdr_stamp_ns
 
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+
 rclpy.init()
 node = Node("tap_check_listener")
 out = open(sys.argv[1], "w")
 def keep(topic, data):
     out.write(f"{topic} {cdr_stamp_ns(data)} {bytes(data).hex()}\\n")
     out.flush()
-for topic, cls in (("/odom", Odometry), ("/battery/pack", PackState), ("/mission/phase", MissionPhase)):
-    node.create_subscription(cls, topic, lambda data, topic=topic: keep(topic, data),
-                             getattr(lockstep, sys.argv[2]), raw=True)
+subs = [node.create_subscription(cls, topic, lambda data, topic=topic: keep(topic, data),
+                                 getattr(lockstep, sys.argv[2]), raw=True)
+        for topic, cls in (("/odom", Odometry), ("/battery/pack", PackState),
+                           ("/mission/phase", MissionPhase))]
+# Join the start gate: the first clock waits until these subscriptions are matched.
+links = node.create_publisher(DiagnosticArray, lockstep.LINKS_TOPIC, lockstep.LINKS_QOS)
+def report():
+    links.publish(DiagnosticArray(status=[DiagnosticStatus(name=node.get_fully_qualified_name(), values=[
+        KeyValue(key=f"subscription {s.topic_name}", value=str(s.get_publisher_count())) for s in subs])]))
+node.create_timer(0.1, report)
 print("listening", flush=True)
 try:
     rclpy.spin(node)
@@ -61,10 +70,9 @@ def test_bag_holds_the_bytes_published_on_the_topics(tmp_path, options, listener
             continue  # run ahead of the last step within the clock window: published, not recorded
         assert recorded[(topic, int(stamp))].hex() == data, (topic, stamp)
         by_topic[topic] = by_topic.get(topic, 0) + 1
+    # Matched before step 0 (it joined the start gate); a slow listener may drop some (KEEP_LAST).
     assert set(by_topic) == {"/odom", "/battery/pack", "/mission/phase"}, by_topic
-    if options:
-        # The listener matched during the nodes' start-up; TRANSIENT_LOCAL gives it what came before.
-        assert min(by_topic.values()) > 0.5 * len(recorded) / 3
+    assert min(by_topic.values()) > 0.5 * len(recorded) / 3
 
 
 def test_window_fits_the_step_history():

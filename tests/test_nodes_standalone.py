@@ -83,6 +83,8 @@ def test_traction_drive_alone_steps_on_hand_published_inputs():
      "unknown parameter(s) vehicle.mass_kgg"),
     ("raps_plant.vehicle_dynamics_node", "sim.step_s:=0.0",
      "sim.step_s = 0.0 is outside the allowed range (0, 60]"),
+    ("raps_plant.braking_chopper_node", "sim.batched_inputs:=1",
+     "sim.batched_inputs = 1 is not allowed: one of true, false"),
 ])
 def test_bad_parameter_stops_the_node_before_it_spins(module, override, message):
     completed = subprocess.run(_node_command(module, "-p", override), env=gt.environment(41),

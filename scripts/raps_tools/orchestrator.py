@@ -20,9 +20,9 @@ The orchestrator is the only publisher of ``/clock`` and the recorder of every t
   MissionPhase is deserialized (for ``finished``). Diagnostics come the same way (a KEEP_LAST 10
   subscription of its own would lose some while the nodes run ahead).
 - Start gate: the first clock waits until every node's ``lockstep/links`` report shows each of its
-  step publishers matched with every subscription the nodes report on that topic (and the tap
-  with the recorder), each subscription with its publisher, and the recorder's tap subscriptions
-  with every node: with best-effort step topics (the default; ``--reliable`` and ``--realtime``
+  step publishers matched with every subscription reported on that topic (and the tap with the
+  recorder), each subscription with every publisher reported on its topic, and the recorder's tap
+  subscriptions with every node (a report from another process joins the gate): with best-effort step topics (the default; ``--reliable`` and ``--realtime``
   use RELIABLE/TRANSIENT_LOCAL) a message to a subscription not yet matched would be lost.
 - Scheduling (Linux): a run flat out puts the graph under SCHED_BATCH, the policy for throughput
   work: a woken node waits for the running one to block instead of preempting it, so a node
@@ -285,6 +285,7 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
     n_nodes = len(cfg.nodes)
     dt_ns = cfg.dt_ns
     step_qos = BEST_EFFORT_STEP_QOS if cfg.best_effort else STEP_QOS
+    node_names = {vehicle_topic(ns, spec.name) for ns in cfg.namespaces for spec in cfg.nodes}
 
     class Recorder(Node):
         def __init__(self) -> None:
@@ -340,24 +341,25 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
 
         def unlinked(self) -> list[str]:
             """Why the graph may not start yet (empty once every step link is matched)."""
-            problems = [f"{n_nodes * len(cfg.namespaces) - len(self.links)} of "
-                        f"{n_nodes * len(cfg.namespaces)} nodes have not reported their links"] \
-                if len(self.links) < n_nodes * len(cfg.namespaces) else []
-            wanted: dict[str, int] = {}   # topic -> subscriptions the nodes and the recorder hold
+            silent = sorted(name for name in node_names if name not in self.links)
+            problems = [f"no links report yet from {', '.join(silent)}"] if silent else []
+            # (kind, topic) -> how many the nodes and the recorder hold: a publisher must match every
+            # subscription of its topic, a subscription every publisher.
+            held: dict[tuple[str, str], int] = {}
             for links in self.links.values():
                 for key in links:
-                    if key.startswith("subscription "):
-                        topic = key.split(" ", 1)[1]
-                        wanted[topic] = wanted.get(topic, 0) + 1
+                    kind, topic = key.split(" ", 1)
+                    held[kind, topic] = held.get((kind, topic), 0) + 1
             for sub in self.tap_subs:
-                wanted[sub.topic_name] = wanted.get(sub.topic_name, 0) + 1
+                held["subscription", sub.topic_name] = held.get(("subscription", sub.topic_name), 0) + 1
                 if sub.get_publisher_count() < n_nodes:
                     problems.append(f"recorder subscription {sub.topic_name} matched "
                                     f"{sub.get_publisher_count()} of {n_nodes} nodes")
             for node, links in sorted(self.links.items()):
                 for key, matched in sorted(links.items()):
                     kind, topic = key.split(" ", 1)
-                    need = wanted.get(topic, 0) if kind == "publisher" else 1
+                    other = "subscription" if kind == "publisher" else "publisher"
+                    need = held.get((other, topic), 0 if kind == "publisher" else 1)
                     if matched < need:
                         problems.append(f"{node} {kind} {topic} matched {matched} of {need}")
             return problems
@@ -552,7 +554,8 @@ def run_graph(cfg: GraphConfig) -> RunResult:
                 args += ["-r", f"__ns:={ns}"]
             args += ["--params-file", str(cfg.params_file), "-p", "use_sim_time:=true",
                      "-p", f"sim.step_s:={ros_value(float(cfg.step_s))}",
-                     "-p", f"sim.best_effort:={ros_value(cfg.best_effort)}"]
+                     "-p", f"sim.best_effort:={ros_value(cfg.best_effort)}",
+                     "-p", f"sim.batched_inputs:={ros_value(cfg.best_effort)}"]
             for name, value in cfg.overrides.get(spec.name, {}).items():
                 args += ["-p", f"{name}:={ros_value(value)}"]
             log = cfg.log_dir / f"{ns.strip('/').replace('/', '_') or 'root'}_{spec.name}.log"

@@ -1,7 +1,8 @@
 """Braking chopper node: PowerFlow (t_{k-1}), PackState (t_k) → ChopperState (t_k), seed 002 eq. 20-25.
 
 A leaf: nothing waits for its output, so it follows the battery within the step and dissipates what
-the pack rejected at that step's bus voltage (docs/DESIGN.md).
+the pack rejected at that step's bus voltage, and under ``raps run`` takes its inputs in batches
+from the peers' recording tap (docs/DESIGN.md).
 
 Parameters: ``chopper.*`` and ``sim.step_s`` from the vehicle YAML. Runs alone against hand-published
 inputs and /clock.
@@ -26,7 +27,7 @@ class BrakingChopperNode(lockstep.LockstepNode):
                     lockstep.signal_input("pack", "battery/pack", PackState, signals.PackState,
                                           same_step=True)],
             outputs=[lockstep.signal_output("chopper/state", ChopperState, signals.ChopperState)],
-            **node_kwargs)
+            leaf=True, **node_kwargs)
 
     def make_component(self, params: Mapping[str, Any]) -> BrakingChopper:
         return BrakingChopper(params["chopper"])

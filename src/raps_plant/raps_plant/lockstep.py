@@ -20,10 +20,16 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
   bounds the messages in flight below the KEEP_LAST 100 history, and shared memory drops nothing
   that fits. With best effort, a step output nobody subscribes to is not published at all (the
   recorder gets it through the tap), as drivers do with ``get_subscription_count()``.
+- A leaf (a node whose outputs no other node reads, the chopper) with ``sim.batched_inputs``
+  (``raps run`` sets it with best effort) takes its inputs from its peers' recording-tap batches
+  instead of one delivery per input per step: 2 of the 10 deliveries a step. It then lags the
+  others by up to two batches, which only the recorder waits for.
 - Start gate: until the first ``/clock`` arrives, a node publishes on ``lockstep/links`` (reliable,
   latched) how many peers each of its step publishers and subscriptions has matched. The
   orchestrator publishes the first clock only once every publisher has matched every subscription
-  the nodes report for its topic, so no step-0 message can go to a subscription not yet matched.
+  reported for its topic, so no step-0 message can go to a subscription not yet matched. Any other
+  process may join the gate the same way (a DiagnosticStatus named after it, one
+  ``subscription <topic>`` key per topic it must hear from step 0; tests/test_graph_tap.py does).
 - Step topics travel as CDR bytes (raw publish and subscribe) encoded by
   :mod:`raps_plant.msg_conversion`, so no Python message object is built per message.
 - ``diagnostics`` carries one DiagnosticStatus per node at 1 Hz of sim time, with deterministic
@@ -47,6 +53,7 @@ import dataclasses
 import functools
 import math
 import os
+import time
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
@@ -80,8 +87,10 @@ LINKS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPo
 DIAGNOSTICS_TOPIC = msg_conversion.DIAGNOSTICS_TOPIC
 LINKS_TOPIC = "lockstep/links"
 LINKS_PERIOD_S = 0.05
+LINKS_REPEAT_S = 0.5
 STEP_PARAMETER = "sim.step_s"
 BEST_EFFORT_PARAMETER = "sim.best_effort"
+BATCHED_INPUTS_PARAMETER = "sim.batched_inputs"
 SPIN_TIMEOUT_S = 0.25
 TAP_STEPS = 16
 
@@ -150,15 +159,22 @@ def descriptor_for(field: dataclasses.Field, read_only: bool) -> ParameterDescri
 class LockstepNode(Node):
     """A node that steps one component in lockstep with ``/clock`` (see the module docstring).
 
-    Subclasses pass their sections, inputs and outputs and implement :meth:`make_component`.
+    Subclasses pass their sections, inputs and outputs and implement :meth:`make_component`;
+    ``leaf`` says no other node reads the outputs (see the module docstring on batched inputs).
     """
 
     def __init__(self, node_name: str, *, sections: Mapping[str, type],
-                 inputs: Sequence[Input], outputs: Sequence[Output], **node_kwargs: Any) -> None:
+                 inputs: Sequence[Input], outputs: Sequence[Output], leaf: bool = False,
+                 **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
         self.params = self._declare_sections(sections)
         self.dt_s = self._declare_step()
-        self.best_effort = self._declare_best_effort()
+        self.best_effort = self._declare_flag(
+            BEST_EFFORT_PARAMETER, "step topics BEST_EFFORT/VOLATILE (raps run) instead of "
+                                   "RELIABLE/TRANSIENT_LOCAL")
+        batched = self._declare_flag(
+            BATCHED_INPUTS_PARAMETER, "a leaf node takes its inputs from its peers' record_tap "
+                                      "batches (raps run)") and leaf
         step_qos = BEST_EFFORT_STEP_QOS if self.best_effort else STEP_QOS
         self.dt_ns = int(round(self.dt_s * NS_PER_S))
         try:
@@ -181,15 +197,22 @@ class LockstepNode(Node):
         self._next_k = 0
         self._horizon_ns = -1
         self._next_diagnostics_ns = 0
-        self._step_subs = tuple(
-            self.create_subscription(inp.msg_type, inp.topic,
-                                     functools.partial(self._on_input, inp.keyword, inp.decode,
-                                                       0 if inp.same_step else self.dt_ns),
-                                     step_qos, raw=True)
-            for inp in self._step_inputs)
+        lags = [0 if inp.same_step else self.dt_ns for inp in self._step_inputs]
+        if batched:
+            self._tap_inputs = {inp.topic: (inp.keyword, inp.decode, lag)
+                                for inp, lag in zip(self._step_inputs, lags)}
+            self._step_subs = (self.create_subscription(
+                RecordBatch, msg_conversion.RECORD_TAP_TOPIC, self._on_tap, step_qos, raw=True),)
+        else:
+            self._step_subs = tuple(
+                self.create_subscription(inp.msg_type, inp.topic,
+                                         functools.partial(self._on_input, inp.keyword, inp.decode, lag),
+                                         step_qos, raw=True)
+                for inp, lag in zip(self._step_inputs, lags))
         self.create_subscription(Clock, "/clock", self._on_clock, CLOCK_QOS)
         self._links_pub = self.create_publisher(DiagnosticArray, LINKS_TOPIC, LINKS_QOS)
         self._links_sent: list[tuple[str, str]] | None = None
+        self._links_sent_at = 0
         # Wall time: sim time stands still until the first clock, which waits for these reports.
         self._links_timer = self.create_timer(LINKS_PERIOD_S, self._report_links,
                                               clock=RclpyClock(clock_type=ClockType.STEADY_TIME))
@@ -257,12 +280,12 @@ class LockstepNode(Node):
                                  " (simulation step [s])")
         return float(value)
 
-    def _declare_best_effort(self) -> bool:
-        value = self.declare_parameter(BEST_EFFORT_PARAMETER, False, ParameterDescriptor(
-            description="step topics BEST_EFFORT/VOLATILE (raps run) instead of RELIABLE/"
-                        "TRANSIENT_LOCAL", dynamic_typing=True, read_only=True)).value
+    def _declare_flag(self, name: str, description: str) -> bool:
+        """A boolean run parameter set by the orchestrator (default false)."""
+        value = self.declare_parameter(name, False, ParameterDescriptor(
+            description=description, dynamic_typing=True, read_only=True)).value
         if not isinstance(value, bool):
-            raise ParameterError(f"{BEST_EFFORT_PARAMETER} = {value!r} is not allowed: one of true, false")
+            raise ParameterError(f"{name} = {value!r} is not allowed: one of true, false")
         return value
 
     # --- start gate ---------------------------------------------------------------------------
@@ -275,9 +298,13 @@ class LockstepNode(Node):
                    for s in self._step_subs])
 
     def _report_links(self) -> None:
+        # On every change, and repeated: a report replaced before the recorder took it (KEEP_LAST 1)
+        # was seen to stay lost, which held the start for good.
         links = self.links()
-        if links == self._links_sent:
+        now = time.monotonic_ns()
+        if links == self._links_sent and now - self._links_sent_at < LINKS_REPEAT_S * NS_PER_S:
             return
+        self._links_sent_at = now
         array = DiagnosticArray()
         array.status = [DiagnosticStatus(level=DiagnosticStatus.OK, name=self.get_fully_qualified_name(),
                                          message="matched peers per step link",
@@ -297,6 +324,19 @@ class LockstepNode(Node):
             self._advance()
 
     def _on_input(self, keyword: str, decode: Callable[[bytes], Any], lag_ns: int, data: bytes) -> None:
+        self._keep(keyword, decode, lag_ns, data)
+        self._advance()
+
+    def _on_tap(self, data: bytes) -> None:
+        """A peer's recording-tap batch (batched inputs): keep the messages of this node's inputs."""
+        inputs = self._tap_inputs
+        for topic, message in msg_conversion.decode_record_batch(data):
+            entry = inputs.get(topic)
+            if entry is not None:
+                self._keep(*entry, message)
+        self._advance()
+
+    def _keep(self, keyword: str, decode: Callable[[bytes], Any], lag_ns: int, data: bytes) -> None:
         # Pending inputs are keyed by the stamp of the step they feed.
         feeds = msg_conversion.cdr_stamp_ns(data) + lag_ns
         if feeds < self._next_k * self.dt_ns or feeds == 0:
@@ -305,7 +345,6 @@ class LockstepNode(Node):
         if slot is None:
             self._pending[feeds] = slot = {}
         slot[keyword] = decode(data)
-        self._advance()
 
     def _advance(self) -> None:
         """Take every step the clock and the buffered inputs allow."""
