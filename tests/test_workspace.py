@@ -130,6 +130,13 @@ def test_raps_unknown_subcommand_is_a_usage_error():
     assert "invalid choice: 'fly'" in completed.stderr
 
 
+def test_raps_run_cpus_outside_the_machine_is_a_usage_error():
+    cpu = max(os.sched_getaffinity(0)) + 1
+    completed = ros_helpers.run([str(ROOT / 'scripts' / 'raps'), 'run', '--cpus', str(cpu)], timeout_s=120)
+    assert completed.returncode == 2
+    assert "argument --cpus: must be a non-empty subset of the CPUs available" in completed.stderr
+
+
 def test_raps_missing_subcommand_is_a_usage_error():
     completed = ros_helpers.run([str(ROOT / 'scripts' / 'raps')], timeout_s=120)
     assert completed.returncode == 2

@@ -13,7 +13,7 @@ import sys
 import time
 
 from raps_tools import CommandError
-from raps_tools.run_cmd import positive_float
+from raps_tools.run_cmd import cpu_list, positive_float
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,19 +25,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cpus", type=cpu_list, default=None,
                         help="run on these CPUs only, e.g. 0 or 0,1 (node processes inherit it, as with "
                              "taskset); default: all")
-
-
-def cpu_list(text: str) -> set[int]:
-    """``--cpus``: comma-separated CPU numbers this process may run on."""
-    try:
-        cpus = {int(item) for item in text.split(",") if item.strip()}
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be CPU numbers separated by commas, got {text!r}") from None
-    allowed = os.sched_getaffinity(0)
-    if not cpus or not cpus <= allowed:
-        raise argparse.ArgumentTypeError(f"must be a non-empty subset of the CPUs available "
-                                         f"{sorted(allowed)}, got {text!r}")
-    return cpus
 
 
 def _timed(label: str, func, *args) -> dict:

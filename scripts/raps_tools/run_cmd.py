@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import math
+import os
 
 from raps_tools import CommandError
 
@@ -32,6 +33,19 @@ def _finite_float(text: str) -> float:
     if not math.isfinite(value):
         raise argparse.ArgumentTypeError(f'must be a finite number, got {text}')
     return value
+
+
+def cpu_list(text: str) -> set[int]:
+    """``--cpus``: comma-separated CPU numbers this process (and the nodes it starts) may run on."""
+    try:
+        cpus = {int(item) for item in text.split(",") if item.strip()}
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be CPU numbers separated by commas, got {text!r}") from None
+    allowed = os.sched_getaffinity(0)
+    if not cpus or not cpus <= allowed:
+        raise argparse.ArgumentTypeError(f"must be a non-empty subset of the CPUs available "
+                                         f"{sorted(allowed)}, got {text!r}")
+    return cpus
 
 
 def _positive_int(text: str) -> int:
@@ -68,6 +82,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='step topics RELIABLE and TRANSIENT_LOCAL, as with --realtime, so any '
                              'subscriber matches them (default without --realtime: BEST_EFFORT, '
                              'faster; README "Topics")')
+    parser.add_argument('--cpus', type=cpu_list, default=None, metavar='LIST',
+                        help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the nodes inherit '
+                             'it (default: all; on the 2-core VM here one core runs the graph faster, '
+                             'README "Speed")')
     parser.add_argument('--json', action='store_true',
                         help='print the KPIs as one JSON object on stdout')
     parser.add_argument('--config', metavar='FILE', default=None,
@@ -75,6 +93,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.cpus is not None:
+        os.sched_setaffinity(0, args.cpus)
     module_name = ENGINE_MODULES[args.engine]
     try:
         engine = importlib.import_module(module_name)
