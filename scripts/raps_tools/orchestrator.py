@@ -141,8 +141,9 @@ class GraphConfig:
     def __post_init__(self) -> None:
         if not 1 <= self.window <= MAX_WINDOW:
             # A leaf node (the chopper: nobody waits for it but the recorder) may lag the others by
-            # the window plus one unsent batch; its inputs' publishers keep 100 messages (KEEP_LAST),
-            # so a larger lag could overwrite a message before it was read.
+            # the window plus one unsent batch; its input histories keep 100 messages (KEEP_LAST),
+            # so a larger lag could overwrite a message before it was read. (With batched inputs it
+            # lags by two batches more, but then 100 batches of 16 steps bound it, far above.)
             raise ValueError(f"window = {self.window} is outside the allowed range [1, {MAX_WINDOW}]")
         if len(set(self.namespaces)) != len(self.namespaces):
             raise ValueError(f"namespaces must be distinct, got {self.namespaces}")
@@ -256,6 +257,28 @@ def stop_processes(processes: Sequence[NodeProcess], grace_s: float = STOP_GRACE
                 pass
 
 
+def unmatched_links(reports: dict[str, dict[str, int]], expected: set[str]) -> list[str]:
+    """Why the start gate stays shut, from links reports: reporter -> {"publisher <topic>" or
+    "subscription <topic>": matched peers}. Every ``expected`` reporter must have reported; a publisher
+    must match every subscription reported on its topic, a subscription every publisher (at least one).
+    """
+    silent = sorted(expected - set(reports))
+    problems = [f"no links report yet from {', '.join(silent)}"] if silent else []
+    held: dict[tuple[str, str], int] = {}
+    for links in reports.values():
+        for key in links:
+            kind, topic = key.split(" ", 1)
+            held[kind, topic] = held.get((kind, topic), 0) + 1
+    for reporter, links in sorted(reports.items()):
+        for key, matched in sorted(links.items()):
+            kind, topic = key.split(" ", 1)
+            other = "subscription" if kind == "publisher" else "publisher"
+            need = held.get((other, topic), 0 if kind == "publisher" else 1)
+            if matched < need:
+                problems.append(f"{reporter} {kind} {topic} matched {matched} of {need}")
+    return problems
+
+
 class _Slot:
     """Everything received for one stamp that is not committed yet."""
 
@@ -341,28 +364,10 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
 
         def unlinked(self) -> list[str]:
             """Why the graph may not start yet (empty once every step link is matched)."""
-            silent = sorted(name for name in node_names if name not in self.links)
-            problems = [f"no links report yet from {', '.join(silent)}"] if silent else []
-            # (kind, topic) -> how many the nodes and the recorder hold: a publisher must match every
-            # subscription of its topic, a subscription every publisher.
-            held: dict[tuple[str, str], int] = {}
-            for links in self.links.values():
-                for key in links:
-                    kind, topic = key.split(" ", 1)
-                    held[kind, topic] = held.get((kind, topic), 0) + 1
-            for sub in self.tap_subs:
-                held["subscription", sub.topic_name] = held.get(("subscription", sub.topic_name), 0) + 1
-                if sub.get_publisher_count() < n_nodes:
-                    problems.append(f"recorder subscription {sub.topic_name} matched "
-                                    f"{sub.get_publisher_count()} of {n_nodes} nodes")
-            for node, links in sorted(self.links.items()):
-                for key, matched in sorted(links.items()):
-                    kind, topic = key.split(" ", 1)
-                    other = "subscription" if kind == "publisher" else "publisher"
-                    need = held.get((other, topic), 0 if kind == "publisher" else 1)
-                    if matched < need:
-                        problems.append(f"{node} {kind} {topic} matched {matched} of {need}")
-            return problems
+            reports = dict(self.links)
+            reports[self.get_fully_qualified_name()] = {
+                f"subscription {sub.topic_name}": sub.get_publisher_count() for sub in self.tap_subs}
+            return unmatched_links(reports, node_names)
 
         def _start_when_linked(self) -> None:
             if self.published_k >= 0 or self.unlinked():
