@@ -22,8 +22,9 @@ The orchestrator is the only publisher of ``/clock`` and the recorder of every t
 - Start gate: the first clock waits until every node's ``lockstep/links`` report shows each of its
   step publishers matched with every subscription reported on that topic (and the tap with the
   recorder), each subscription with every publisher reported on its topic, and the recorder's tap
-  subscriptions with every node (a report from another process joins the gate): with best-effort step topics (the default; ``--reliable`` and ``--realtime``
-  use RELIABLE/TRANSIENT_LOCAL) a message to a subscription not yet matched would be lost.
+  subscriptions with every node (a report from another process joins the gate). With best-effort
+  step topics (the default; ``--reliable`` and ``--realtime`` use RELIABLE/TRANSIENT_LOCAL) a
+  message sent before its subscription matched would be lost.
 - Scheduling (Linux): a run flat out puts the graph under SCHED_BATCH, the policy for throughput
   work: a woken node waits for the running one to block instead of preempting it, so a node
   publishes its step's messages in one go and its peers take them in one go (a quarter faster on
@@ -359,7 +360,14 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
         # -- start gate -------------------------------------------------------------------
         def _on_links(self, msg: Any) -> None:
             for status in msg.status:
-                self.links[status.name] = {kv.key: int(kv.value) for kv in status.values}
+                try:
+                    links = {kv.key: int(kv.value) for kv in status.values
+                             if kv.key.split(" ", 1)[0] in ("publisher", "subscription")}
+                except ValueError:
+                    print(f"raps run: warning: ignored a malformed links report from {status.name}",
+                          file=sys.stderr)
+                    continue
+                self.links[status.name] = links
             self._start_when_linked()
 
         def unlinked(self) -> list[str]:

@@ -14,7 +14,7 @@ Every RAPS node is a :class:`LockstepNode` around one component (docs/DESIGN.md)
 - Step topics (and the recording tap) take one of two QoS profiles, by the parameter
   ``sim.best_effort``. Default (false), for a node run alone and ``raps run --realtime``: RELIABLE
   and TRANSIENT_LOCAL, which every subscriber matches and a late one still gets the history.
-  ``raps run`` sets it true: BEST_EFFORT and VOLATILE, a third less CPU per step on Fast DDS's
+  ``raps run`` sets it true: BEST_EFFORT and VOLATILE, 25–35 % more steps per second on Fast DDS's
   shared-memory transport (no reliable writer state or heartbeats; docs/DESIGN.md). Nothing is
   lost either way: the start gate below means every link is matched before step 0, the window
   bounds the messages in flight below the KEEP_LAST 100 history, and shared memory drops nothing
