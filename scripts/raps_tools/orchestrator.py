@@ -362,7 +362,7 @@ def _make_recorder(cfg: GraphConfig, writer: Any, processes: Sequence[NodeProces
             for status in msg.status:
                 try:
                     links = {kv.key: int(kv.value) for kv in status.values
-                             if kv.key.split(" ", 1)[0] in ("publisher", "subscription")}
+                             if kv.key.startswith(("publisher /", "subscription /"))}
                 except ValueError:
                     print(f"raps run: warning: ignored a malformed links report from {status.name}",
                           file=sys.stderr)
