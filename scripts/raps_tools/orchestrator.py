@@ -28,7 +28,11 @@ The orchestrator is the only publisher of ``/clock`` and the recorder of every t
 - Scheduling (Linux): a run flat out puts the graph under SCHED_BATCH, the policy for throughput
   work: a woken node waits for the running one to block instead of preempting it, so a node
   publishes its step's messages in one go and its peers take them in one go (a quarter faster on
-  the 2-core machine here; README "Speed"). ``--realtime`` keeps the normal policy.
+  the 2-core machine here; README "Speed"). It also places the processes (:func:`cpu_placement`):
+  each vehicle's step loop on one CPU, the recorder and the leaf nodes, which take batches, on
+  another, so a message crosses CPUs once per batch instead of several times a step (1.6 x the
+  steps per second of leaving placement to the kernel, here). ``--realtime`` keeps the normal
+  policy and placement; ``--cpus`` chooses the CPUs placed on.
 - The run ends at the first step whose MissionPhase says ``finished`` (per vehicle; the in-process
   engine ends at the same step). Later steps (run ahead within the window) are not recorded.
 - Supervision: a node that exits or dies stops the run within a poll period, with "node <name>
@@ -74,12 +78,14 @@ PHASE_TOPIC = "mission/phase"
 
 @dataclass(frozen=True)
 class NodeSpec:
-    """One node of a vehicle: its ROS node name, package, executable and Python module."""
+    """One node of a vehicle: its ROS node name, package, executable and Python module; a leaf is a
+    node no other node reads within the step (``LockstepNode(leaf=True)``)."""
 
     name: str
     package: str
     executable: str
     module: str
+    leaf: bool = False
 
 
 NODES = (
@@ -89,8 +95,25 @@ NODES = (
     NodeSpec("vehicle_dynamics", "raps_plant", "vehicle_dynamics_node",
              "raps_plant.vehicle_dynamics_node"),
     NodeSpec("battery", "raps_bms", "battery_node", "raps_bms.battery_node"),
-    NodeSpec("braking_chopper", "raps_plant", "braking_chopper_node", "raps_plant.braking_chopper_node"),
+    NodeSpec("braking_chopper", "raps_plant", "braking_chopper_node", "raps_plant.braking_chopper_node",
+             leaf=True),
 )
+
+
+def cpu_placement(n_vehicles: int, nodes: Sequence[NodeSpec], cpus: Sequence[int]
+                  ) -> tuple[list[list[set[int]]], set[int]]:
+    """CPUs of each vehicle's nodes (by vehicle, then node) and of the recorder, for a run flat out.
+
+    A vehicle's step loop (its non-leaf nodes) exchanges messages every step, the recorder and the
+    leaves take batches: so each vehicle's loop shares one CPU and the recorder and the leaves take
+    another, and a step crosses CPUs only once per batch. With one CPU everything shares it.
+    """
+    cpus = sorted(cpus)
+    if len(cpus) < 2:
+        return [[set(cpus) for _ in nodes] for _ in range(n_vehicles)], set(cpus)
+    recorder, loops = {cpus[-1]}, cpus[:-1]
+    return ([[recorder if spec.leaf else {loops[v % len(loops)]} for spec in nodes]
+             for v in range(n_vehicles)], recorder)
 
 
 def node_command(spec: NodeSpec) -> list[str]:
@@ -579,6 +602,8 @@ def run_graph(cfg: GraphConfig) -> RunResult:
     previous_handlers = {}
     recorder = None
     policy = None if cfg.realtime else _batch_scheduling()
+    own_cpus = os.sched_getaffinity(0)
+    placement = None if cfg.realtime else cpu_placement(len(cfg.namespaces), cfg.nodes, sorted(own_cpus))
     try:
         recorder = _make_recorder(cfg, writer, processes)
 
@@ -587,8 +612,17 @@ def run_graph(cfg: GraphConfig) -> RunResult:
 
         for signum in (signal.SIGINT, signal.SIGTERM):
             previous_handlers[signum] = signal.signal(signum, on_signal)
-        for p in processes:
-            p.start()
+        if placement is None:
+            for p in processes:
+                p.start()
+        else:
+            # A child inherits the CPUs of the thread that starts it: set before each start, so no
+            # thread of a node ever runs elsewhere.
+            node_cpus, recorder_cpus = placement
+            for p, cpus in zip(processes, (c for vehicle in node_cpus for c in vehicle)):
+                os.sched_setaffinity(0, cpus)
+                p.start()
+            os.sched_setaffinity(0, recorder_cpus)
         executor = EventsExecutor()
         executor.add_node(recorder)
         # Always with a timeout: without one the EventsExecutor busy-waits in this rclpy build
@@ -609,6 +643,7 @@ def run_graph(cfg: GraphConfig) -> RunResult:
             signal.signal(signum, handler)
         if policy is not None:
             os.sched_setscheduler(0, *policy)
+        os.sched_setaffinity(0, own_cpus)
         if recorder is not None:
             recorder.destroy_node()
         rclpy.try_shutdown()
