@@ -23,8 +23,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run only these parts (repeatable; default: all)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line last")
     parser.add_argument("--cpus", type=cpu_list, default=None,
-                        help="run on these CPUs only, e.g. 0 or 0,1 (node processes inherit it, as with "
-                             "taskset); default: all")
+                        help="run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is placed "
+                             "on them (default: all)")
 
 
 def _timed(label: str, func, *args) -> dict:
@@ -44,8 +44,7 @@ def main(args: argparse.Namespace) -> int:
         raise CommandError(str(err)) from None
     results: dict[str, dict] = {}
     if args.cpus is not None:
-        # On this 2-core VM one core runs the graph faster than two: a wake-up on the other core
-        # costs more than the parallel work it buys (README, "Speed").
+        # The graph is then placed on these CPUs only (orchestrator.cpu_placement; README "Speed").
         os.sched_setaffinity(0, args.cpus)
     cpus = sorted(os.sched_getaffinity(0))
     print(f"[bench] CPUs {cpus}", file=sys.stderr, flush=True)

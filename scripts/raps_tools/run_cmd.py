@@ -83,9 +83,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              'subscriber matches them (default without --realtime: BEST_EFFORT, '
                              'faster; README "Topics")')
     parser.add_argument('--cpus', type=cpu_list, default=None, metavar='LIST',
-                        help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the nodes inherit '
-                             'it (default: all; on the 2-core VM here one core runs the graph faster, '
-                             'README "Speed")')
+                        help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is '
+                             'placed on them (default: all the CPUs this process may use; '
+                             'orchestrator.cpu_placement)')
     parser.add_argument('--json', action='store_true',
                         help='print the KPIs as one JSON object on stdout')
     parser.add_argument('--config', metavar='FILE', default=None,
