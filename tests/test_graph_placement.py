@@ -1,6 +1,8 @@
 """Issue 4 speed: where a run flat out places its processes (orchestrator.cpu_placement)."""
 from __future__ import annotations
 
+import importlib
+
 from raps_tools import orchestrator
 
 NODES = orchestrator.NODES
@@ -9,6 +11,14 @@ LEAVES = [spec.leaf for spec in NODES]
 
 def test_only_the_chopper_is_a_leaf():
     assert [spec.name for spec in NODES if spec.leaf] == ["braking_chopper"]
+    # The same as the node classes say (they act on it when they subscribe).
+    from raps_plant.lockstep import LockstepNode
+    for spec in NODES:
+        module = importlib.import_module(spec.module)
+        classes = [c for c in vars(module).values()
+                   if isinstance(c, type) and issubclass(c, LockstepNode) and c is not LockstepNode]
+        assert len(classes) == 1, (spec.module, classes)
+        assert classes[0].leaf == spec.leaf, spec.name
 
 
 def test_one_cpu_runs_everything():

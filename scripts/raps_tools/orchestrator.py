@@ -79,7 +79,7 @@ PHASE_TOPIC = "mission/phase"
 @dataclass(frozen=True)
 class NodeSpec:
     """One node of a vehicle: its ROS node name, package, executable and Python module; a leaf is a
-    node no other node reads within the step (``LockstepNode(leaf=True)``)."""
+    node no other node reads within the step (``LockstepNode.leaf``)."""
 
     name: str
     package: str

@@ -20,6 +20,8 @@ from raps_plant.braking_chopper import BrakingChopper, ChopperParams
 class BrakingChopperNode(lockstep.LockstepNode):
     """Thin wrapper around :class:`raps_plant.braking_chopper.BrakingChopper`."""
 
+    leaf = True
+
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
             "braking_chopper", sections={"chopper": ChopperParams},
@@ -27,7 +29,7 @@ class BrakingChopperNode(lockstep.LockstepNode):
                     lockstep.signal_input("pack", "battery/pack", PackState, signals.PackState,
                                           same_step=True)],
             outputs=[lockstep.signal_output("chopper/state", ChopperState, signals.ChopperState)],
-            leaf=True, **node_kwargs)
+            **node_kwargs)
 
     def make_component(self, params: Mapping[str, Any]) -> BrakingChopper:
         return BrakingChopper(params["chopper"])

@@ -159,13 +159,15 @@ def descriptor_for(field: dataclasses.Field, read_only: bool) -> ParameterDescri
 class LockstepNode(Node):
     """A node that steps one component in lockstep with ``/clock`` (see the module docstring).
 
-    Subclasses pass their sections, inputs and outputs and implement :meth:`make_component`;
-    ``leaf`` says no other node reads the outputs (see the module docstring on batched inputs).
+    Subclasses pass their sections, inputs and outputs and implement :meth:`make_component`; one
+    whose outputs no other node reads sets ``leaf = True`` (module docstring, batched inputs; the
+    orchestrator's ``NodeSpec.leaf`` says the same, tests/test_graph_placement.py checks it).
     """
 
+    leaf = False
+
     def __init__(self, node_name: str, *, sections: Mapping[str, type],
-                 inputs: Sequence[Input], outputs: Sequence[Output], leaf: bool = False,
-                 **node_kwargs: Any) -> None:
+                 inputs: Sequence[Input], outputs: Sequence[Output], **node_kwargs: Any) -> None:
         super().__init__(node_name, **node_kwargs)
         self.params = self._declare_sections(sections)
         self.dt_s = self._declare_step()
@@ -174,7 +176,7 @@ class LockstepNode(Node):
                                    "RELIABLE/TRANSIENT_LOCAL")
         batched = self._declare_flag(
             BATCHED_INPUTS_PARAMETER, "a leaf node takes its inputs from its peers' record_tap "
-                                      "batches (raps run)") and leaf
+                                      "batches (raps run)") and self.leaf
         step_qos = BEST_EFFORT_STEP_QOS if self.best_effort else STEP_QOS
         self.dt_ns = int(round(self.dt_s * NS_PER_S))
         try:
