@@ -137,7 +137,9 @@ class StepScheduler:
                     self._unbatched = 0
                 return actions
             inputs: dict[str, Any] | None = None
-            if self.next_k:
+            if self.next_k and not self._n_inputs:
+                inputs = {}  # a node without inputs (the service vehicle's drive cycle): the clock alone
+            elif self.next_k:
                 inputs = self._pending.get(t_ns)
                 if inputs is None or len(inputs) < self._n_inputs:
                     return actions

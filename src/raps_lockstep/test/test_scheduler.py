@@ -65,6 +65,15 @@ def test_step_k_waits_for_the_clock_and_every_input_of_the_step_before():
     assert steps(s.on_message(1, (DT, "b2"))) == [(2, {"a": "a2", "b": "b2"})]
 
 
+def test_a_node_without_inputs_steps_on_the_clock_alone():
+    # The service vehicle's drive cycle: nothing feeds it, the clock paces it.
+    s = StepScheduler(DT, (), stamp_of=lambda message: message[0], tap_steps=16)
+    actions = s.on_clock(3 * DT)
+    assert steps(actions) == [(0, None), (1, {}), (2, {}), (3, {})]
+    assert actions[-1] == TapBatch(3 * DT)
+    assert s.on_clock(3 * DT) == []
+
+
 def test_a_clock_allows_every_step_up_to_it_and_no_further():
     s = scheduler()
     for k in range(1, 6):
