@@ -17,9 +17,6 @@ import graph_testing as gt
 from raps_bag import bag_reader
 from raps_core import graph
 
-# Known failure, open in issue 13: since the domain lease and the validated parameter files of the
-# reliability work, the service graph's start gate never matches its links (60 s start timeout, empty
-# node logs); the in-process service engine is unaffected. Not strict: the tests run and report.
 from raps_service import engine, service_kpi
 from raps_service.config import config_path, load_config
 from raps_service.service_day import build_day

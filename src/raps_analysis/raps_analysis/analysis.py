@@ -13,8 +13,9 @@ from typing import Any, Mapping
 import numpy as np
 
 from raps_analysis import kpi, metrics
-from raps_analysis.cycle_life import (LIFEPO4_CYCLE_LIFE, CycleLife, depth_of_discharge, five_year_verdict,
-                                     life_cycles_per_day)
+from raps_analysis.cycle_life import LIFEPO4_CYCLE_LIFE, CycleLife, depth_of_discharge, five_year_verdict
+from raps_analysis.duty_day import CALENDAR_AGEING_NOTE, DutyDay
+from raps_analysis.run_kpis import run_kpis
 
 SPEED_BIN_MPS = 0.25       # efficiency-vs-speed bins: 0.9 km/h, ten bins up to 9 km/h
 # Seed 002 §4.2: the pack is kept above 20 % SOC (80 % DOD), the limit the 5-year check uses.
@@ -85,16 +86,19 @@ def traces(series: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
 
 def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray] | None = None,
             dod_limit: float = DEFAULT_DOD_LIMIT, cycle_life: CycleLife | None = LIFEPO4_CYCLE_LIFE,
-            runs_per_day: float = 1.0, reference_source: str = "reference",
-            co2_kg_per_kg_fuel: float = kpi.DIESEL_CO2_KG_PER_KG) -> dict[str, Any]:
+            reference_source: str = "reference", co2_kg_per_kg_fuel: float = kpi.DIESEL_CO2_KG_PER_KG,
+            day: DutyDay | None = None) -> dict[str, Any]:
     """The full analysis of one run; ``reference`` as read by :func:`metrics.read_reference_csv`.
 
     ``co2_kg_per_kg_fuel`` must be the run's ``genset.co2_per_fuel_kgpkg`` for the CO₂ KPI to equal
-    the run's own (its default is kpi's, which is also the genset's default).
+    the run's own (its default is kpi's, which is also the genset's default). ``day``: what one working
+    day is (:class:`raps_analysis.duty_day.DutyDay`, default its defaults: 2 h of duty, seed 002 §3);
+    the life cycles per day and the verdict are those of that day.
     """
     time_s = _need(series, *REQUIRED)[0]
     dt_s = step_s(time_s)
-    kpis = kpi.compute(series, dt_s, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel)
+    day = day or DutyDay()
+    kpis = run_kpis(series, dt_s, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel, day=day)
     out: dict[str, Any] = {"dt_s": dt_s, "samples": int(time_s.size), "kpis": kpis}
 
     consumed = kpis["energy_consumed_kwh"]
@@ -126,8 +130,11 @@ def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray
         "estimation_error_max": float(np.max(np.abs(finite_err))) if finite_err.size else float("nan"),
     }
 
-    cycles = life_cycles_per_day(soc, runs_per_day=runs_per_day)
-    out["life"] = five_year_verdict(cycles, out["soc"]["depth_of_discharge"], dod_limit, cycle_life)
+    cycles = kpis["life_cycles_per_day"] if "life_cycles_per_day" in kpis else 0.0
+    out["life"] = five_year_verdict(cycles, out["soc"]["depth_of_discharge"], dod_limit, cycle_life,
+                                    days_per_year=day.working_days_per_year, years=day.service_years)
+    out["life"]["runs_per_day"] = kpis.get("runs_per_day", float("nan"))
+    out["life"]["note"] = CALENDAR_AGEING_NOTE
 
     # The drive's sample accounts the interval before the one it commands (kpi.propulsion_samples):
     # its efficiency and DC power belong to that interval's mean speed.

@@ -67,14 +67,15 @@ def energy_section(result: Mapping[str, Any]) -> list[str]:
         ("SOC estimation error RMS / max", f"{_fmt(soc['estimation_error_rms'])} / "
                                            f"{_fmt(soc['estimation_error_max'])}"),
         ("peak propulsion efficiency (binned)", result["efficiency_peak"]),
-        ("life cycles per day (seed 000, overnight charge to 95 %)", life["cycles_per_day"]),
+        (f"life cycles per day (seed 000; a duty day of {_fmt(life.get('runs_per_day', math.nan))} "
+         "such runs, overnight charge)", life["cycles_per_day"]),
         (f"cycles in {life['years']:g} years of {life['days_per_year']:g} days", life["cycles_needed"]),
         ("rated life [equivalent full cycles]", life["cycles_rated_full"]),
         ("expected life [years]", life["life_years"]),
         (f"{life['years']:g}-year verdict", "passes" if life["ok"] else "FAILS"),
     ])
     lines += [f"Cycle life: {life['cycle_life_source']}. DOD reached {_fmt(life['dod_reached'])} "
-              f"against the limit {_fmt(life['dod_limit'])}.", "",
+              f"against the limit {_fmt(life['dod_limit'])}. Life counts {life.get('note', 'cycling only')}.", "",
               "Propulsion efficiency is wheel power over DC power while motoring; seed 002 eq. 26 prints "
               "the inverse (P_electrical / P_mechanical), which would exceed 1.", ""]
     return lines
@@ -151,11 +152,19 @@ def write_report(path: str | Path, result: Mapping[str, Any], plots: Mapping[str
 
 def write_run_report(out_dir: str | Path, series: Mapping[str, Any], *, co2_kg_per_kg_fuel: float,
                      config: str | Path, title: str = "RAPS run report",
-                     notes: list[str] | None = None) -> Path:
-    """Analyse ``series``, plot into ``out_dir/plots`` and write ``out_dir/report.md`` with the sizing."""
-    from raps_analysis import analysis, plots, sizing
+                     notes: list[str] | None = None, day: Any = None) -> Path:
+    """Analyse ``series``, plot into ``out_dir/plots`` and write ``out_dir/report.md`` with the sizing.
+
+    ``day``: the duty day (raps_analysis.duty_day.DutyDay) the battery life is counted for; default the
+    ``duty_day`` section of ``config``."""
+    from raps_analysis import analysis, duty_day, plots, sizing
     out_dir = Path(out_dir)
-    result = analysis.analyze(series, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel)
+    if day is None:
+        try:
+            day = duty_day.duty_day_from_config(config)
+        except (OSError, ValueError):
+            day = None
+    result = analysis.analyze(series, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel, day=day)
     pngs = plots.plot_all(series, result, out_dir / "plots")
     try:
         sized = sizing.size_from_file(config)

@@ -331,10 +331,15 @@ def seed_discrepancies(s: Sizing) -> list[dict[str, Any]]:
     return rows
 
 
-def size_file(path: str | Path, case: WorstCase | None = None) -> tuple[dict[str, Any], Ratings]:
+def size_file(path: str | Path, case: WorstCase | None = None,
+              overrides: Mapping[str, Mapping[str, Any]] | None = None) -> tuple[dict[str, Any], Ratings]:
     """Sizing, design-rule warnings and seed discrepancies for a vehicle configuration file, and its
-    component ratings."""
-    config = load_parameter_file(path)
+    component ratings; ``overrides`` ({section: {field: value}}) replace single values of the file."""
+    config = dict(load_parameter_file(path))
+    for section, values in (overrides or {}).items():
+        merged = dict(config.get(section) or {})
+        merged.update(values)
+        config[section] = merged
     case = WorstCase() if case is None else case
     vehicle, drive, ratings = read_config(config, str(path))
     sizing = size(vehicle, drive, case, chopper_voltages(ratings))

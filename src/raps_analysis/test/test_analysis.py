@@ -6,7 +6,8 @@ import json
 import numpy as np
 import pytest
 
-from raps_analysis import analysis, cycle_life, kpi
+from raps_analysis import analysis, cycle_life, duty_day, kpi
+from raps_analysis.run_kpis import run_kpis
 
 
 @pytest.fixture(scope="module")
@@ -19,8 +20,10 @@ def result(series):
     return analysis.analyze(series)
 
 
-def test_kpis_are_kpi_compute_of_the_same_series(synthetic_run, series, result):
-    assert result["kpis"] == kpi.compute(series, synthetic_run.dt_s)
+def test_kpis_are_the_run_kpis_of_the_same_series(synthetic_run, series, result):
+    # Those of both engines' runs (raps_analysis.run_kpis): kpi.compute's, plus outcome, estimation, day.
+    assert result["kpis"] == run_kpis(series, synthetic_run.dt_s)
+    assert kpi.compute(series, synthetic_run.dt_s).items() <= result["kpis"].items()
     assert result["dt_s"] == pytest.approx(synthetic_run.dt_s)
 
 
@@ -43,9 +46,15 @@ def test_soc_window_and_estimation_error(series, result):
     assert soc["estimation_error_max"] == pytest.approx(0.01)
 
 
-def test_life_cycles_follow_seed_000(series, result):
-    assert result["life"]["cycles_per_day"] == pytest.approx(cycle_life.life_cycles_per_day(series["pack.soc"]))
+def test_life_cycles_follow_seed_000_for_the_duty_day(series, result):
+    # The day is the duty day's (2 h by default), the run repeated to fill it, not one run.
+    duration = float(series["time_s"][-1] - series["time_s"][0])
+    assert result["life"]["cycles_per_day"] == pytest.approx(
+        duty_day.life_cycles_per_day(series["pack.soc"], duty_day.DutyDay(), duration))
+    assert result["life"]["runs_per_day"] == pytest.approx(7200.0 / duration)
     assert result["life"]["ok"]
+    short_day = analysis.analyze(series, day=duty_day.DutyDay(duty_hours=duration / 3600.0))
+    assert short_day["life"]["cycles_per_day"] == pytest.approx(cycle_life.life_cycles_per_day(series["pack.soc"]))
 
 
 def test_efficiency_vs_speed_recovers_the_wheel_over_dc_ratio(synthetic_run, result):

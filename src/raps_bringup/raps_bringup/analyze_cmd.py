@@ -16,7 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
-from raps_bringup import CommandError
+from raps_bringup import CommandError, overrides
 from raps_core.parameters import read_text_file
 from raps_core.share import vehicle_config
 
@@ -38,6 +38,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="vehicle parameter file of the run: CO2 factor of the genset and the report's "
                              "sizing section (default: raps_bringup/config/apla100e.yaml)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line of stdout")
+    overrides.add_arguments(parser, initial_soc=False)
 
 
 def _read_reference(path: str | None) -> dict | None:
@@ -95,10 +96,11 @@ def mission_completed(series: dict) -> bool | None:
     return bool(finished[-1])
 
 
-def _co2_factor(config: str | None) -> float:
+def _config(args: argparse.Namespace):
+    """The vehicle configuration of the run (``--config``) with ``--set``; CommandError naming the culprit."""
     from raps_bringup.config import load_config
     try:
-        return load_config(config).params["genset"].co2_per_fuel_kgpkg
+        return load_config(args.config, overrides=overrides.from_args(args))
     except ValueError as err:
         raise CommandError(str(err)) from None
 
@@ -115,6 +117,8 @@ def _sizing_for_report(config: str | None) -> tuple[dict | None, list[str]]:
 def print_summary(result: dict) -> None:
     k, e, soc, life = result["kpis"], result["energy"], result["soc"], result["life"]
     print(f"simulated time {k['sim_time_s']:.0f} s, {result['samples']} samples at {result['dt_s']:g} s")
+    if "mission_outcome" in k:
+        print(k["mission_outcome"])
     print(f"energy consumed {e['consumed_kwh']:.3f} kWh (traction {e['traction_kwh']:.3f}, aux {e['aux_kwh']:.3f})")
     print(f"recovered by braking {e['regen_kwh']:.3f} kWh (saving {100 * e['regen_saving']:.1f} %), "
           f"chopper {e['chopper_kwh']:.3f} kWh")
@@ -124,7 +128,7 @@ def print_summary(result: dict) -> None:
           f"max {soc['estimation_error_max']:.4f}")
     print(f"peak propulsion efficiency {result['efficiency_peak']:.3f} (binned), KPI "
           f"{k['peak_propulsion_efficiency']}")
-    if result.get("mission_completed") is False:
+    if result.get("recorded_to_end") is False:
         print("life verdict: none, the recording ends before the mission finished (a part of a day's "
               "mission says nothing about the pack's life)")
     else:
@@ -141,14 +145,15 @@ def main(args: argparse.Namespace) -> int:
     reference = _read_reference(args.reference)
     if not Path(args.bag).exists():
         raise CommandError(f"{args.bag}: no such bag")
-    co2 = _co2_factor(args.config)
+    config = _config(args)
+    co2 = config.params["genset"].co2_per_fuel_kgpkg
     series, damage = _read_bag(args.bag, args.namespace)
     if series is None:
         print(f"raps analyze: error: {damage}", file=sys.stderr)
         return EXIT_DAMAGED
     try:
         result = analysis.analyze(series, reference=reference, reference_source=str(args.reference),
-                                  co2_kg_per_kg_fuel=co2)
+                                  co2_kg_per_kg_fuel=co2, day=config.extra.get("duty_day"))
     except analysis.SeriesError as err:
         raise CommandError(f"{args.bag}: {err}") from None
     except ValueError as err:
@@ -157,12 +162,17 @@ def main(args: argparse.Namespace) -> int:
         if isinstance(err, ReferenceCsvError) or reference is None:
             raise CommandError(str(err) if reference is not None else f"{args.bag}: {err}") from None
         raise CommandError(f"{args.reference}: against the run: {err}") from None
-    completed = mission_completed(series)
+    recorded_to_end = mission_completed(series)
+    # Recorded to its end, a mission may still be incomplete (aborted, short of a target).
+    completed = None if recorded_to_end is None else recorded_to_end and bool(result["kpis"]["mission_completed"])
     result["mission_completed"] = completed
+    result["recorded_to_end"] = recorded_to_end
     result["kpis"]["mission_completed"] = completed
     notes = [f"bag damaged, analysed up to the damage: {damage}"] if damage else []
-    if completed is False:
+    if recorded_to_end is False:
         notes.append(incomplete_note(series))
+    elif completed is False:
+        notes.append(result["kpis"]["mission_outcome"])
     if args.plots or args.report:
         from raps_analysis import plots, report
         plot_dir = Path(args.plots) if args.plots else Path(args.report).parent / "plots"
@@ -179,7 +189,8 @@ def main(args: argparse.Namespace) -> int:
         print(f"raps analyze: error: {damage}", file=sys.stderr)
         return EXIT_DAMAGED
     if completed is False:
-        print(f"raps analyze: {incomplete_note(series)}", file=sys.stderr)
+        print(f"raps analyze: {incomplete_note(series) if recorded_to_end is False else result['kpis']['mission_outcome']}",
+              file=sys.stderr)
         return EXIT_MISSION_INCOMPLETE
     return 0
 

@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from raps_bringup import CommandError
+from raps_bringup import CommandError, overrides
 from raps_bringup.graph_run import DEFAULT_WINDOW
 from raps_bringup.run_cmd import cpu_list, step_seconds
 
@@ -33,15 +33,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--cpus", type=cpu_list, default=None,
                         help="run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is placed "
                              "on them (default: all)")
+    overrides.add_arguments(parser)
 
 
-def inprocess_figures(mission: str = "shift_2h", step_s: float = 0.1) -> dict[str, Any]:
+def inprocess_figures(mission: str = "shift_2h", step_s: float = 0.1,
+                      changes: dict | None = None) -> dict[str, Any]:
     """Wall time of one in-process run, recording included, and of one without recording (the
-    configuration is loaded outside the timing)."""
-    from raps_bringup import engine
-    from raps_controller.mission import resolve_mission
-    cfg = engine.load_config()
-    m = resolve_mission(mission)
+    configuration is loaded outside the timing); ``changes``: ``--set``/``--initial-soc``."""
+    from raps_bringup import engine, run_inputs
+    inputs = run_inputs.load(None, mission, step_s=step_s, cli=changes)
+    cfg, m = inputs.config, inputs.mission
     start = time.perf_counter()
     series, steps = engine.simulate(cfg, m, step_s)
     wall = time.perf_counter() - start
@@ -55,13 +56,16 @@ def inprocess_figures(mission: str = "shift_2h", step_s: float = 0.1) -> dict[st
 
 
 def graph_figures(mission: str = "shift_2h", step_s: float = 0.1, *, window: int = DEFAULT_WINDOW,
-                  out_dir: str | Path | None = None) -> dict[str, Any]:
+                  out_dir: str | Path | None = None, changes: dict | None = None) -> dict[str, Any]:
     """The mission through the graph, recorded, timed; where the wall time goes, by phase."""
     from raps_bringup import graph_run, orchestrator, run_report
     # On a domain of its own (auto): a benchmark must not hear, or be refused by, another run.
     args = argparse.Namespace(mission=mission, gradient_permille=None, step_s=step_s, config=None,
                               namespace=None, vehicles=1, realtime=False, reliable=False, out=None,
-                              json=False, domain_id=-1)
+                              json=False, domain_id=-1, initial_soc=None,
+                              set=[f"{section}.{name}={json.dumps(value)}"
+                                   for section, values in (changes or {}).items()
+                                   for name, value in values.items()])
     with tempfile.TemporaryDirectory(prefix="raps-bench-") as tmp:
         cfg, m = orchestrator.config_from_args(args, Path(out_dir) if out_dir else Path(tmp), window=window)
         result = graph_run.run_graph(cfg)
@@ -93,6 +97,9 @@ def main(args: argparse.Namespace) -> int:
     from raps_controller.mission import resolve_mission
     try:
         resolve_mission(args.mission)
+        changes = overrides.from_args(args)
+        from raps_bringup import run_inputs
+        run_inputs.load(None, args.mission, step_s=args.step_s, cli=changes)
     except ValueError as err:
         raise CommandError(str(err)) from None
     results: dict[str, dict] = {}
@@ -102,9 +109,9 @@ def main(args: argparse.Namespace) -> int:
     cpus = sorted(os.sched_getaffinity(0))
     print(f"[bench] CPUs {cpus}", file=sys.stderr, flush=True)
     if "inprocess" in parts:
-        results["inprocess"] = _timed("in-process engine", inprocess_figures, args.mission, args.step_s)
+        results["inprocess"] = _timed("in-process engine", inprocess_figures, args.mission, args.step_s, changes)
     if "graph" in parts:
-        results["graph"] = _timed("node graph", graph_figures, args.mission, args.step_s)
+        results["graph"] = _timed("node graph", lambda: graph_figures(args.mission, args.step_s, changes=changes))
         results["graph"]["cpus"] = ",".join(map(str, cpus))
     if "bag" in parts:
         from raps_bag import benchmark

@@ -65,9 +65,10 @@ def config_from_mapping(raw: Mapping[str, Any], source: str = "<configuration>",
         raise ValueError(f"{source}: unknown section(s) {', '.join(unknown)}; known: "
                          f"{', '.join(sorted(known))}")
     if overrides:
-        unknown = sorted(set(overrides) - set(SECTIONS))
+        unknown = sorted(set(overrides) - set(SECTIONS) - set(OPTIONAL_SECTIONS))
         if unknown:
-            raise ValueError(f"{source}: override of unknown section(s) {', '.join(unknown)}")
+            raise ValueError(f"override of unknown section(s) {', '.join(unknown)}; known: "
+                             f"{', '.join(sorted(set(SECTIONS) | set(OPTIONAL_SECTIONS)))}")
     params: dict[str, Any] = {}
     for section, cls in SECTIONS.items():
         mapping = dict(_section(raw, section, source))
@@ -79,9 +80,12 @@ def config_from_mapping(raw: Mapping[str, Any], source: str = "<configuration>",
             raise ValueError(f"{source}: {err}") from None
     extra: dict[str, Any] = {}
     for section, cls in OPTIONAL_SECTIONS.items():
-        if section in raw:
+        if section in raw or (overrides and section in overrides):
+            mapping = dict(_section(raw, section, source)) if section in raw else {}
+            if overrides and section in overrides:
+                mapping.update(overrides[section])
             try:
-                extra[section] = from_mapping(cls, dict(_section(raw, section, source)), prefix=section + ".")
+                extra[section] = from_mapping(cls, mapping, prefix=section + ".")
             except ValueError as err:
                 raise ValueError(f"{source}: {err}") from None
     run: dict[str, dict[str, Any]] = {}

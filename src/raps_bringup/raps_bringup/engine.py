@@ -34,8 +34,9 @@ from typing import Any
 import numpy as np
 
 from raps_analysis import kpi
+from raps_analysis.run_kpis import run_kpis as all_kpis
 from raps_bms.bms import Bms
-from raps_bringup import CommandError, mission_check, run_checks
+from raps_bringup import CommandError, mission_check, run_checks, run_inputs
 # load_config and Config are part of this module's interface: callers run what they load.
 from raps_bringup.config import SECTIONS, Config, load_config  # noqa: F401 (re-exported)
 from raps_controller.loads import Loads
@@ -58,7 +59,8 @@ class Components:
 
     def __init__(self, config: Config, mission: Mission) -> None:
         p = config.params
-        track = dataclasses.replace(p["track"], gradient_permille=mission.gradient_permille)
+        # The mission's track: its gradient and, with a track file, the profile along the chainage.
+        track = dataclasses.replace(p["track"], **mission.track_parameters())
         self.mission = mission
         self.genset = DieselGenerator(p["genset"])
         self.chopper = BrakingChopper(p["chopper"])
@@ -256,15 +258,16 @@ def run(mission: str | Mission | None = None, *, gradient_permille: float | None
     start = time.perf_counter()
     series, _ = simulate(cfg, m, dt, max_steps=max_steps)
     wall = time.perf_counter() - start
-    return series, run_kpis(series, dt, cfg, wall, completed=True)
+    return series, run_kpis(series, dt, cfg, wall, completed=True, mission=m)
 
 
 def run_kpis(series: dict[str, np.ndarray], dt_s: float, cfg: Config, wall_s: float, *,
-             completed: bool) -> dict[str, Any]:
-    """The KPIs of a run, with ``wall_time_s`` and ``mission_completed``."""
-    kpis = kpi.compute(series, dt_s, co2_kg_per_kg_fuel=cfg.params["genset"].co2_per_fuel_kgpkg)
+             completed: bool, mission: Mission | None = None) -> dict[str, Any]:
+    """The KPIs of a run (:func:`raps_analysis.run_kpis.run_kpis`) with ``wall_time_s``;
+    ``completed`` False: stopped at the step limit."""
+    kpis = all_kpis(series, dt_s, co2_kg_per_kg_fuel=cfg.params["genset"].co2_per_fuel_kgpkg,
+                    mission=mission, day=cfg.extra.get("duty_day"), within_limit=completed)
     kpis["wall_time_s"] = wall_s
-    kpis["mission_completed"] = completed
     return kpis
 
 
@@ -277,12 +280,8 @@ def main(args: argparse.Namespace) -> int:
     """
     run_checks.refuse_graph_only(args)
     try:
-        cfg = load_config(args.config)
-        resolved = mission_check.resolve(args.mission)
-        mission = resolved.mission
-        if args.gradient_permille is not None:
-            mission = mission.with_gradient(args.gradient_permille)
-        step_s = cfg.step_s if args.step_s is None else check_step_s(args.step_s, "--step-s")
+        inputs = run_inputs.from_args(args)
+        cfg, resolved, mission, step_s = inputs.config, inputs.resolved, inputs.mission, inputs.step_s
         check_components(cfg, mission)
         out = run_checks.prepare_out_dir(Path(args.out)) if getattr(args, "out", None) else None
     except ValueError as err:
@@ -300,7 +299,12 @@ def main(args: argparse.Namespace) -> int:
     except SimulationFailed as failed:
         print(f"raps run: {failed}", file=sys.stderr)
         return run_checks.EXIT_RESULT_CHECK
-    kpis = run_kpis(series, step_s, cfg, time.perf_counter() - start, completed=status == 0)
+    kpis = run_kpis(series, step_s, cfg, time.perf_counter() - start, completed=status == 0,
+                    mission=mission)
+    if not kpis["mission_completed"]:
+        if status == 0:
+            print(f"raps run: {kpis['mission_outcome']}", file=sys.stderr)
+        status = EXIT_MISSION_INCOMPLETE
     print(f"mission {mission.name} at {mission.gradient_permille:g} permille, step {step_s:g} s "
           f"({steps} steps), in-process engine")
     problem = run_checks.result_problem(kpis)
@@ -313,8 +317,8 @@ def main(args: argparse.Namespace) -> int:
         path = report.write_run_report(
             out, series, co2_kg_per_kg_fuel=cfg.params["genset"].co2_per_fuel_kgpkg,
             config=args.config or vehicle_config(), title=f"RAPS run report: {mission.name} (in-process)",
-            notes=[] if status != EXIT_MISSION_INCOMPLETE else ["the mission did not finish within its "
-                                                                 "step limit"])
+            notes=[] if kpis["mission_completed"] else [kpis["mission_outcome"]],
+            day=cfg.extra.get("duty_day"))
         print(f"report {path}")
     kpi.print_summary(kpis, args.json)
     return status

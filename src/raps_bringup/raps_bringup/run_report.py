@@ -8,7 +8,8 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from raps_analysis import kpi, report
+from raps_analysis import report
+from raps_analysis.run_kpis import run_kpis
 from raps_bag import bag_reader
 from raps_bringup.config import load_config
 from raps_bringup.graph_run import GraphConfig
@@ -19,10 +20,13 @@ def co2_factor(params_file: Path) -> float:
     return load_config(params_file).params["genset"].co2_per_fuel_kgpkg
 
 
-def series_and_kpis(cfg: GraphConfig, namespace: str) -> tuple[dict[str, Any], dict[str, Any]]:
-    """Read one vehicle's series back from the bag and compute its KPIs."""
+def series_and_kpis(cfg: GraphConfig, namespace: str, *, mission: Any = None, day: Any = None,
+                    within_limit: bool = True) -> tuple[dict[str, Any], dict[str, Any]]:
+    """Read one vehicle's series back from the bag and compute its KPIs (those of the in-process
+    engine: :func:`raps_analysis.run_kpis.run_kpis`)."""
     series, _meta = bag_reader.read_series(cfg.bag_dir, namespace)
-    return series, kpi.compute(series, cfg.step_s, co2_kg_per_kg_fuel=co2_factor(cfg.params_file))
+    return series, run_kpis(series, cfg.step_s, co2_kg_per_kg_fuel=co2_factor(cfg.params_file),
+                            mission=mission, day=day, within_limit=within_limit)
 
 
 def report_dir(out_dir: Path, cfg: GraphConfig, namespace: str) -> Path:
@@ -31,10 +35,10 @@ def report_dir(out_dir: Path, cfg: GraphConfig, namespace: str) -> Path:
 
 
 def write_report(out_dir: Path, cfg: GraphConfig, namespace: str, series: dict[str, Any],
-                 mission_name: str, notes: list[str] | None = None) -> Path:
+                 mission_name: str, notes: list[str] | None = None, day: Any = None) -> Path:
     """The run report of one vehicle (Markdown with plots); its path. ``notes`` go into it (the ROS
     domain, a mission that did not finish)."""
     title = f"RAPS run report: {mission_name} (node graph{', ' + namespace if namespace else ''})"
     return report.write_run_report(report_dir(out_dir, cfg, namespace), series,
                                    co2_kg_per_kg_fuel=co2_factor(cfg.params_file),
-                                   config=cfg.params_file, title=title, notes=notes)
+                                   config=cfg.params_file, title=title, notes=notes, day=day)

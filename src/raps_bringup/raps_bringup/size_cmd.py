@@ -8,7 +8,7 @@ import argparse
 import json
 from pathlib import Path
 
-from raps_bringup import CommandError
+from raps_bringup import CommandError, overrides
 from raps_core.share import vehicle_config
 from raps_analysis import packs as pack_catalogue
 from raps_analysis import sizing
@@ -27,12 +27,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--bus-voltage-v", type=float, default=None, metavar="V",
                         help="with --packs: bus voltage the series strings reach "
                              "(default: the configured pack's nominal voltage)")
+    overrides.add_arguments(parser, initial_soc=False)
 
 
-def size_config(config: str) -> tuple[dict, sizing.Ratings]:
-    """:func:`sizing.size_file`, a configuration that cannot be sized being a CommandError."""
+def size_config(config: str, changes: dict | None = None) -> tuple[dict, sizing.Ratings]:
+    """:func:`sizing.size_file` with ``changes`` (``--set``) validated with the whole configuration
+    first; a configuration that cannot be sized is a CommandError."""
     try:
-        return sizing.size_file(config)
+        if changes:
+            from raps_bringup.config import load_config
+            load_config(config, overrides=changes)
+        return sizing.size_file(config, overrides=changes)
     except ValueError as err:
         raise CommandError(str(err)) from None
 
@@ -87,7 +92,11 @@ def print_packs(options: list[pack_catalogue.PackOption], energy_kwh: float, bus
 
 
 def main(args: argparse.Namespace) -> int:
-    result, ratings = size_config(args.config or str(vehicle_config()))
+    try:
+        changes = overrides.from_args(args)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
+    result, ratings = size_config(args.config or str(vehicle_config()), changes)
     if not args.packs:
         if args.json:
             print(json.dumps({k: v for k, v in result.items() if k != "discrepancies"}))

@@ -1,0 +1,92 @@
+"""Parameter overrides of the command line, as ROS's ``-p``: ``--set section.field=VALUE`` and ``--initial-soc``.
+
+A value is read as a YAML scalar or flow list with the parser of the vehicle files
+(:class:`raps_core.parameters.NumberLoader`: ``1e3`` is a number, ``[1, 2]`` a list, ``true`` a
+boolean), then validated with the whole configuration exactly as if the file held it, so a wrong
+value names the parameter, the value and its range (exit status 2 at the command line).
+
+Precedence, lowest first: the vehicle configuration file, the mission's own ``overrides`` (what its
+scenario needs), ``--set`` in the order given (a later one wins), ``--initial-soc``.
+"""
+from __future__ import annotations
+
+import argparse
+from typing import Any, Iterable, Mapping
+
+import yaml
+
+from raps_core.parameters import NumberLoader
+
+INITIAL_SOC = ("battery", "initial_soc")
+
+Overrides = dict[str, dict[str, Any]]
+
+
+def parse_assignment(text: str) -> tuple[str, str, Any]:
+    """``section.field=VALUE`` -> (section, field, value); ValueError saying what is wrong."""
+    name, sep, raw = text.partition("=")
+    name = name.strip()
+    section, dot, field = name.partition(".")
+    if not sep or not dot or not section or not field or "." in field:
+        raise ValueError(f"--set {text!r}: write it section.field=VALUE, e.g. --set battery.initial_soc=0.5")
+    if not raw.strip():
+        raise ValueError(f"--set {text!r}: no value after '='")
+    try:
+        value = yaml.load(raw, Loader=NumberLoader)
+    except yaml.YAMLError as err:
+        raise ValueError(f"--set {text!r}: the value is not a YAML scalar or list ({err.__class__.__name__})") from None
+    if isinstance(value, list):
+        if not all(isinstance(v, (int, float, bool, str)) for v in value):
+            raise ValueError(f"--set {text!r}: a list value may hold numbers, booleans or strings only")
+    elif not isinstance(value, (int, float, bool, str)):
+        raise ValueError(f"--set {text!r}: the value must be a number, true/false, a string or a list")
+    return section, field, value
+
+
+def merge(*layers: Mapping[str, Mapping[str, Any]] | None) -> Overrides:
+    """Overrides layered in order: a later layer's value wins."""
+    out: Overrides = {}
+    for layer in layers:
+        for section, values in (layer or {}).items():
+            out.setdefault(section, {}).update(values)
+    return out
+
+
+def from_assignments(assignments: Iterable[str]) -> Overrides:
+    """The ``--set`` values in their order (a later one wins)."""
+    out: Overrides = {}
+    for text in assignments:
+        section, field, value = parse_assignment(text)
+        out.setdefault(section, {})[field] = value
+    return out
+
+
+def from_args(args: argparse.Namespace) -> Overrides:
+    """``--set`` and ``--initial-soc`` of a parsed command line (either may be absent)."""
+    out = from_assignments(getattr(args, "set", None) or ())
+    soc = getattr(args, "initial_soc", None)
+    if soc is not None:
+        out.setdefault(INITIAL_SOC[0], {})[INITIAL_SOC[1]] = soc
+    return out
+
+
+def _soc(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number in [0, 1], got {text!r}") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"battery.initial_soc must be in [0, 1], got {text}")
+    return value
+
+
+def add_arguments(parser: argparse.ArgumentParser, *, initial_soc: bool = True) -> None:
+    """Add ``--set`` (repeatable) and, with ``initial_soc``, ``--initial-soc`` to ``parser``."""
+    parser.add_argument("--set", action="append", default=[], metavar="SECTION.FIELD=VALUE",
+                        help="override one parameter of the vehicle configuration, e.g. "
+                             "--set genset.rated_power_w=0 (repeatable; validated like the file; a "
+                             "later --set wins, and every --set wins over the mission's own overrides)")
+    if initial_soc:
+        parser.add_argument("--initial-soc", type=_soc, default=None, metavar="X",
+                            help="the pack's start SOC in [0, 1]: shorthand for --set "
+                                 "battery.initial_soc=X (wins over --set)")

@@ -1,0 +1,50 @@
+"""What a run simulates, from the command line: the configuration with every override, the mission, the step.
+
+One code path for both engines (and ``raps bench``), so a graph run and an in-process run of the same
+command line simulate the same thing. The configuration is loaded with, lowest first: the mission's
+own ``overrides`` (a scenario's parameters), its track (``track.*``: the gradient and, with a track
+file, the gradient profile along the chainage), then ``--set`` and ``--initial-soc``
+(:mod:`raps_bringup.overrides`), all validated together as one file would be.
+"""
+from __future__ import annotations
+
+import argparse
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from raps_bringup import mission_check, overrides
+from raps_bringup.config import Config, load_config
+from raps_controller.mission import Mission
+from raps_core.parameters import check_step_s
+from raps_core.share import vehicle_config
+
+
+@dataclass(frozen=True)
+class RunInputs:
+    config: Config                     # with the mission's, the track's and the command line's values
+    config_path: Path
+    resolved: mission_check.ResolvedMission
+    mission: Mission                   # with the run's gradient
+    step_s: float
+
+
+def load(config: str | Path | None, mission: str | None, *, gradient_permille: float | None = None,
+         step_s: float | None = None, cli: Mapping[str, Mapping[str, Any]] | None = None) -> RunInputs:
+    """Resolve and validate a run's inputs; ValueError naming the culprit."""
+    config_path = Path(vehicle_config() if config is None else config)
+    resolved = mission_check.resolve(mission)
+    m = resolved.mission
+    if gradient_permille is not None:
+        m = m.with_gradient(gradient_permille)
+    layered = overrides.merge(m.config_overrides(), {"track": m.track_parameters()}, cli)
+    cfg = load_config(config_path, overrides=layered)
+    dt = cfg.step_s if step_s is None else check_step_s(step_s, "--step-s")
+    return RunInputs(cfg, config_path.resolve(), resolved, m, dt)
+
+
+def from_args(args: argparse.Namespace) -> RunInputs:
+    """:func:`load` for a ``raps run`` (or ``raps bench``) command line."""
+    return load(getattr(args, "config", None), getattr(args, "mission", None),
+                gradient_permille=getattr(args, "gradient_permille", None),
+                step_s=getattr(args, "step_s", None), cli=overrides.from_args(args))
