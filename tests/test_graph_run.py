@@ -32,6 +32,8 @@ def test_graph_kpis_equal_inprocess_kpis(graph_run):
             continue
         if value is None or (isinstance(value, float) and math.isnan(value)):
             assert graph[key] is None, key
+        elif isinstance(value, (str, bool)):
+            assert graph[key] == value, key
         else:
             assert graph[key] == pytest.approx(value, rel=1e-3, abs=1e-9), key
 

@@ -7,6 +7,7 @@ the series are), and the energy balance closes. ``raps run --vehicle service_van
 """
 from __future__ import annotations
 
+import json
 import math
 
 import numpy as np
@@ -74,3 +75,27 @@ def test_the_bag_holds_the_day_and_its_series_are_the_engine_s(van_run):
     reference = engine.simulate(cfg, day=day)
     for key, values in reference.items():
         np.testing.assert_array_equal(series[key], values, err_msg=key)
+
+
+def test_analyze_of_the_service_bag_gives_the_run_s_kpis(van_run, tmp_path, capsys):
+    from raps_bringup import cli
+    config, out, kpis = van_run
+    status = cli.main(["analyze", str(out / "bag"), "--vehicle", "service_van", "--config", str(config),
+                       "--report", str(tmp_path / "report.md"), "--json"])
+    assert status == 0
+    analysed = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert (tmp_path / "report.md").is_file()
+    for key, value in kpis.items():
+        if key in ("wall_time_s", "bag"):
+            continue
+        assert analysed[key] == value, key
+    assert analysed["mission_completed"] is True
+
+
+def test_size_and_run_of_a_service_vehicle_take_set(capsys):
+    from raps_bringup import cli
+    assert cli.main(["size", "--vehicle", "service_van", "--json"]) == 0
+    rows = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["packs"]
+    assert rows and all("parallel_rows" in row or "rows" in row or len(row) > 3 for row in rows)
+    assert cli.main(["size", "--vehicle", "service_van", "--set", "ees.parallel_rows=0"]) == 2
+    assert "ees.parallel_rows = 0" in capsys.readouterr().err

@@ -21,6 +21,7 @@ from raps_core.parameters import read_text_file
 from raps_core.share import vehicle_config
 
 EXIT_DAMAGED = 1
+SERVICE_VEHICLES = ("service_truck_pto", "service_van")   # raps_service.config.VEHICLES
 EXIT_MISSION_INCOMPLETE = 3
 MAX_REFERENCE_BYTES = 256 * 1024 * 1024
 
@@ -39,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "sizing section (default: raps_bringup/config/apla100e.yaml)")
     parser.add_argument("--json", action="store_true", help="print one JSON object as the last line of stdout")
     overrides.add_arguments(parser, initial_soc=False)
+    parser.add_argument("--vehicle", choices=("apla100e",) + SERVICE_VEHICLES, default="apla100e",
+                        help="the vehicle the bag recorded: the APLA100-E (seed 002) or a seed-000 service "
+                             "vehicle, whose KPIs are its service day's against the idling baseline "
+                             "(default: %(default)s)")
 
 
 def _read_reference(path: str | None) -> dict | None:
@@ -141,6 +146,11 @@ def print_summary(result: dict) -> None:
 
 
 def main(args: argparse.Namespace) -> int:
+    if args.vehicle != "apla100e":
+        if not Path(args.bag).exists():
+            raise CommandError(f"{args.bag}: no such bag")
+        from raps_bringup import service_analyze
+        return service_analyze.main(args)
     from raps_analysis import analysis
     reference = _read_reference(args.reference)
     if not Path(args.bag).exists():

@@ -34,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is placed "
                              "on them (default: all)")
     overrides.add_arguments(parser)
+    parser.add_argument("--vehicle", choices=("service_truck_pto", "service_van"), default="service_van",
+                        help="the seed-000 service vehicle of the 'service' part (its --set and "
+                             "--initial-soc apply there too) (default: %(default)s)")
 
 
 def inprocess_figures(mission: str = "shift_2h", step_s: float = 0.1,
@@ -98,8 +101,14 @@ def main(args: argparse.Namespace) -> int:
     try:
         resolve_mission(args.mission)
         changes = overrides.from_args(args)
-        from raps_bringup import run_inputs
-        run_inputs.load(None, args.mission, step_s=args.step_s, cli=changes)
+        service_changes = overrides.from_args(args, initial_soc=overrides.SERVICE_INITIAL_SOC)
+        # --set names the parameters of the vehicle of the parts asked for: validated before any runs.
+        if {"inprocess", "graph"} & set(parts):
+            from raps_bringup import run_inputs
+            run_inputs.load(None, args.mission, step_s=args.step_s, cli=changes)
+        if "service" in parts:
+            from raps_service.config import load_config as load_service_config
+            load_service_config(args.vehicle, service_changes)
     except ValueError as err:
         raise CommandError(str(err)) from None
     results: dict[str, dict] = {}
@@ -119,7 +128,8 @@ def main(args: argparse.Namespace) -> int:
         results["bag"] = _timed("bag read", benchmark.benchmark_read, n_steps)
     if "service" in parts:
         from raps_service import engine as service_engine
-        results["service"] = _timed("backward-looking engine, UDDS service day", service_engine.benchmark)
+        results["service"] = _timed("backward-looking engine, UDDS service day",
+                                    lambda: service_engine.benchmark(args.vehicle, service_changes))
     if "study" in parts:
         # raps_study builds on raps_bringup, so it is imported only for its part.
         from raps_study import bench as study_bench

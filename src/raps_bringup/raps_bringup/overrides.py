@@ -18,6 +18,7 @@ import yaml
 from raps_core.parameters import NumberLoader
 
 INITIAL_SOC = ("battery", "initial_soc")
+SERVICE_INITIAL_SOC = ("ees", "initial_soc")     # the seed-000 service vehicles' RAPS pack
 
 Overrides = dict[str, dict[str, Any]]
 
@@ -61,12 +62,13 @@ def from_assignments(assignments: Iterable[str]) -> Overrides:
     return out
 
 
-def from_args(args: argparse.Namespace) -> Overrides:
-    """``--set`` and ``--initial-soc`` of a parsed command line (either may be absent)."""
+def from_args(args: argparse.Namespace, initial_soc: tuple[str, str] = INITIAL_SOC) -> Overrides:
+    """``--set`` and ``--initial-soc`` of a parsed command line (either may be absent);
+    ``initial_soc``: the parameter ``--initial-soc`` sets (the service vehicles': ``ees.initial_soc``)."""
     out = from_assignments(getattr(args, "set", None) or ())
     soc = getattr(args, "initial_soc", None)
     if soc is not None:
-        out.setdefault(INITIAL_SOC[0], {})[INITIAL_SOC[1]] = soc
+        out.setdefault(initial_soc[0], {})[initial_soc[1]] = soc
     return out
 
 

@@ -24,7 +24,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from raps_bringup import CommandError, domain_lease, service_series
+from raps_bringup import CommandError, domain_lease, overrides, service_series
 from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, RunResult, run_graph
 from raps_core import graph
 from raps_service import engine, node_parameters, service_kpi
@@ -87,13 +87,13 @@ def main(args: argparse.Namespace) -> int:
         if getattr(args, option, None) is not None:
             raise CommandError(f"{name} does not apply to a service vehicle: its day is the configuration's "
                                "day section at its sim.step_s (the drive cycle's own 1 s)")
-    if getattr(args, "engine", "graph") == "inprocess":
-        return engine.main(args)
     source = getattr(args, "config", None) or getattr(args, "vehicle", None) or "service_van"
     try:
-        cfg = load_config(source)
+        cfg = load_config(source, overrides.from_args(args, initial_soc=overrides.SERVICE_INITIAL_SOC))
     except ValueError as err:
         raise CommandError(str(err)) from None
+    if getattr(args, "engine", "graph") == "inprocess":
+        return engine.main(args, cfg)
     out_dir = Path(args.out) if getattr(args, "out", None) else \
         Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
     bag_dir = out_dir / "bag"

@@ -25,7 +25,9 @@ from typing import Callable
 
 SHUTDOWN_GRACE_S = 10.0      # signal -> exit, at most (node stop escalation takes <= ~5 s)
 BACKSTOP_EXTRA_S = 3.0       # the native backstop after the Python watchdog
-TEARDOWN_TIMEOUT_S = 5.0     # DDS teardown (destroy node, rclpy shutdown) at the end of a run
+# DDS teardown (destroy node, rclpy shutdown) at the end of a run: well under 1 s normally, but with
+# 50 peers on two loaded cores it was seen to pass 5 s; only a blocked teardown waits this long.
+TEARDOWN_TIMEOUT_S = 15.0
 
 # faulthandler keeps one timer per process: the armed watchdog's wins over a teardown's.
 _watchdog_armed = False

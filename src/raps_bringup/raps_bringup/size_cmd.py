@@ -28,6 +28,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="with --packs: bus voltage the series strings reach "
                              "(default: the configured pack's nominal voltage)")
     overrides.add_arguments(parser, initial_soc=False)
+    parser.add_argument("--vehicle", choices=("apla100e", "service_truck_pto", "service_van"), default="apla100e",
+                        help="apla100e: seed 002 eq. 14-25; a seed-000 service vehicle: its RAPS pack, every "
+                             "Table 3-1 unit in 1.5-6 kWh of parallel rows on its service day, with fuel "
+                             "saved, life and 5-year cost (default: %(default)s)")
 
 
 def size_config(config: str, changes: dict | None = None) -> tuple[dict, sizing.Ratings]:
@@ -91,7 +95,27 @@ def print_packs(options: list[pack_catalogue.PackOption], energy_kwh: float, bus
         print(f"  note: {note}")
 
 
+def size_service(args: argparse.Namespace) -> int:
+    """``raps size --vehicle service_*``: the Table 3-1 packs on the vehicle's service day."""
+    from raps_service.config import load_config
+    from raps_service.pack_study import study, table_lines
+    try:
+        cfg = load_config(args.config or args.vehicle,
+                          overrides.from_args(args, initial_soc=overrides.SERVICE_INITIAL_SOC))
+        rows = study(cfg)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
+    if args.json:
+        print(json.dumps({"vehicle": cfg.name, "packs": rows}, default=lambda x: None))
+    else:
+        print(f"{cfg.name}: the Table 3-1 packs on its service day (seed 000)")
+        print("\n".join(table_lines(rows)))
+    return 0
+
+
 def main(args: argparse.Namespace) -> int:
+    if args.vehicle != "apla100e":
+        return size_service(args)
     try:
         changes = overrides.from_args(args)
     except ValueError as err:

@@ -166,15 +166,17 @@ def benchmark(vehicle: str = "service_van",
             "baseline_wall_time_s": wall_base, "baseline_steps_per_s": day.steps / wall_base}
 
 
-def main(args: argparse.Namespace) -> int:
+def main(args: argparse.Namespace, cfg: ServiceConfig | None = None) -> int:
     """``raps run --engine inprocess`` for a service vehicle: summary table, report with ``out``, JSON last.
 
     Reads ``args.vehicle`` (default service_van), ``args.config`` (a file, instead of the vehicle's own),
     ``args.out``, ``args.json`` and, if present, ``args.packs`` (add the Table 3-1 pack study to the report);
-    ``args.mission`` is not used: the service day is the configuration's ``day`` section.
+    ``args.mission`` is not used: the service day is the configuration's ``day`` section. ``cfg``: the
+    configuration already loaded (with the command line's overrides), instead of reading it here.
     """
     vehicle = getattr(args, "vehicle", None) or "service_van"
-    cfg = load_config(getattr(args, "config", None) or vehicle)
+    if cfg is None:
+        cfg = load_config(getattr(args, "config", None) or vehicle)
     series, kpis = run(config=cfg)
     print(f"{kpis['vehicle']}: service day {kpis['sim_time_s'] / 3600.0:.2f} h, {kpis['distance_km']:.1f} km, "
           f"step {kpis['step_s']:g} s, in-process backward-looking engine")
