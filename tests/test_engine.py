@@ -202,3 +202,15 @@ def test_written_out_init_is_the_one_dataclass_would_generate(cls):
     obj = cls(*values)
     assert all(getattr(obj, f.name) is v for f, v in zip(fields, values))
     assert obj == cls(*values)
+
+
+def test_the_published_battery_level_never_rises_while_the_pack_discharges_beyond_its_sigma():
+    # Issue 15: the BMS estimate (BatteryState.percentage, tests/test_graph_run.py) is what a fleet
+    # manager reads; over the default mission the pack only discharges (SOC 0.95 -> 0.91).
+    series, _ = engine.run("work_cycle_40min")
+    estimate = series["pack.soc_estimated"]
+    sigma = series["pack.soc_estimate_std"]
+    assert series["pack.soc"][-1] < series["pack.soc"][0]
+    rise = estimate - np.minimum.accumulate(estimate)
+    assert np.all(rise <= sigma), float(np.max(rise - sigma))
+    assert estimate[-1] < estimate[0]
