@@ -100,8 +100,11 @@ def test_dependencies_point_one_way(package):
         assert not wrong, f"{path.relative_to(ROOT)} imports {sorted(wrong)}"
 
 
+MAX_MODULE_LINES = 400
+
+
 def test_no_module_is_a_grab_bag():
-    """One job per file: no Python module of the packages much over 400 lines."""
+    """One job per file: no Python module of the packages over MAX_MODULE_LINES lines (tests aside)."""
     long = [(p.relative_to(ROOT), n) for p in SRC.rglob("*.py")
-            if "/test/" not in p.as_posix() and (n := len(p.read_text().splitlines())) > 500]
+            if "/test/" not in p.as_posix() and (n := len(p.read_text().splitlines())) > MAX_MODULE_LINES]
     assert not long, long

@@ -6,7 +6,8 @@ from setuptools import setup
 
 package_name = 'raps_controller'
 # The model modules (energy_supervisor_node.py stays interpreted).
-COMPILED = ['supervisor', 'mission', 'loads']
+COMPILED = ['supervisor', 'supervisor_params', 'speed_loop', 'mission_follower', 'power_management', 'task_follower',
+            'mission', 'loads']
 
 
 # mypyc build of the model modules, shared by the three packages; colcon runs setup.py here.

@@ -6,8 +6,8 @@ from setuptools import find_packages, setup
 
 package_name = 'raps_plant'
 # The model modules (the nodes stay interpreted).
-COMPILED = ['efficiency_maps', 'traction_drive', 'vehicle_dynamics', 'braking_chopper',
-                  'diesel_generator']
+COMPILED = ['efficiency_maps', 'drive_params', 'drive_machine', 'traction_drive', 'vehicle_dynamics',
+            'braking_chopper', 'diesel_generator']
 
 
 # mypyc build of the model modules, shared by the three packages; colcon runs setup.py here.

@@ -256,25 +256,35 @@ def test_genset_power_limited_to_what_the_pack_and_loads_take():
 
 def test_regen_limit_follows_the_chopper_rating_as_derated():
     # The pack rejects 60 kW for two minutes: the chopper's filtered current passes its 50 A rating and
-    # it is derated to it; the supervisor's copy of its filter sees the same and lowers the regen limit.
+    # it is derated to it; then nothing is rejected and the rating recovers. The supervisor's copy of
+    # the chopper's state is stepped by the chopper's own step on the same PackState, so at every step
+    # its regen limit is what the chopper itself would take at that moment, bit for bit.
     sup = make()
     chopper = BrakingChopper(ChopperParams())
     voltage = 700.0
     rejecting = pack(charge_limit=0.0, voltage=voltage)
     rejecting.rejected_power_w = 60e3
+    quiet = pack(charge_limit=0.0, voltage=voltage)
     state, chopper_state = braking_state(sup), chopper.initial_state()
     state = dataclasses.replace(state, chopper=chopper_state)
     limits = []
-    for _ in range(1200):
-        chopper_state, _ = chopper.step(chopper_state, power_flow=signals.PowerFlow(), pack=rejecting, dt_s=DT)
+    for k in range(3600):
+        pk = rejecting if k < 1200 else quiet
+        # The chopper steps on the PackState stamped t_k, the supervisor sees it one step later.
         state, (cmd, _, _) = sup.step(dataclasses.replace(state, phase_index=0,
                                                           elapsed_s=braking_state(sup).elapsed_s),
-                                      odometry=signals.Odometry(speed_mps=2.4), pack=rejecting, dt_s=DT)
+                                      odometry=signals.Odometry(speed_mps=2.4), pack=pk, dt_s=DT)
+        chopper_state, _ = chopper.step(chopper_state, power_flow=signals.PowerFlow(), pack=pk, dt_s=DT)
+        assert state.chopper.filtered_current_a == chopper_state.filtered_current_a
+        assert cmd.regen_power_limit_w == chopper.max_power_w(voltage, chopper.current_limit_a(chopper_state))
         limits.append(cmd.regen_power_limit_w)
-        assert state.chopper.filtered_current_a == pytest.approx(chopper_state.filtered_current_a, rel=1e-12)
-    peak = min(voltage ** 2 / 8.83, voltage * 100.0)
+    peak, nominal = min(voltage ** 2 / 8.83, voltage * 100.0), voltage * 50.0
     assert limits[0] == pytest.approx(peak)
-    assert limits[-1] == pytest.approx(voltage * 50.0)
+    derated = next(k for k, limit in enumerate(limits) if limit < peak)
+    # Derated once the filtered current passes the nominal rating; it then hovers at that boundary (the
+    # chopper's own rule), and the rating is back at its peak once the rejection has stopped.
+    assert 0 < derated < 1200 and min(limits[:1200]) == pytest.approx(nominal)
+    assert all(limit == pytest.approx(peak) for limit in limits[1300:])
 
 
 def test_timed_phase_lasts_its_duration_and_the_mission_finishes():

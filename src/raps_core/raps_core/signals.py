@@ -266,6 +266,45 @@ class MissionPhase(_PhaseKinds):
         self.finished = finished
 
 
+class _TaskModes:
+    """The codes of ``TaskCommand.mode`` (a base class for the reason given at _DriveModes)."""
+
+    MODE_IDLE: Final = 0
+    MODE_DRIVE: Final = 1
+    MODE_WORK: Final = 2
+    MODE_CHARGE: Final = 3
+    MODE_HOLD: Final = 4
+
+
+@dataclass
+class TaskCommand(_TaskModes):
+    """Task server → energy supervisor (raps_msgs/TaskCommand): what the vehicle should do now."""
+
+    mode: int = 0
+    task_id: str = ""
+    step_index: int = 0
+    target_chainage_m: float = NAN
+    direction: int = 0
+    speed_mps: float = 0.0
+    equipment_power_w: float = 0.0
+    charger_id: str = ""
+    charge_power_w: float = 0.0
+
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, mode: int = 0, task_id: str = '', step_index: int = 0, target_chainage_m: float = NAN,
+                 direction: int = 0, speed_mps: float = 0.0, equipment_power_w: float = 0.0,
+                 charger_id: str = '', charge_power_w: float = 0.0) -> None:
+        self.mode = mode
+        self.task_id = task_id
+        self.step_index = step_index
+        self.target_chainage_m = target_chainage_m
+        self.direction = direction
+        self.speed_mps = speed_mps
+        self.equipment_power_w = equipment_power_w
+        self.charger_id = charger_id
+        self.charge_power_w = charge_power_w
+
+
 def bus_demand_w(drive: DriveState, flow: PowerFlow) -> float:
     """Net power the DC bus asks of the pack [W], + discharge (no DC/DC: the pack is the bus).
 

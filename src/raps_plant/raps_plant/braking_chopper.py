@@ -5,6 +5,8 @@ The chopper switches the resistor R across the DC bus with duty d, so it dissipa
 with d ≤ 1 and the current limited by the chopper rating: the peak current I_peak while the
 rating allows it, the nominal current once a first-order estimate of the
 recent load (time constant = the 60 s of the peak rating) exceeds the nominal current.
+The supervisor's regen limit uses that rating as derated at that moment: it keeps a copy of the
+chopper's state and steps it with :meth:`BrakingChopper.step` (raps_controller.power_management).
 
 What it is asked to dissipate is the power the pack rejected in the same step, read from the
 battery's PackState stamped t_k (docs/DESIGN.md: the chopper, a leaf, follows the battery):
@@ -91,6 +93,11 @@ class BrakingChopper:
         if voltage_v <= 0.0 or voltage_v > p.max_voltage_v:
             return 0.0
         return min(voltage_v * voltage_v / p.resistance_ohm, voltage_v * current_limit_a)
+
+    def at_rest(self, state: ChopperModelState) -> bool:
+        """Rating filter empty and resistor at ambient: a step with nothing rejected leaves such a state
+        exactly as it is (so a copy of the state, as the supervisor keeps, need not be stepped)."""
+        return state.filtered_current_a == 0.0 and state.resistor_temperature_k == self.params.ambient_temperature_k
 
     def switched_on(self, power_flow: signals.PowerFlow, pack: signals.PackState) -> bool:
         """Enabled by the supervisor, or by the bus voltage at or above the threshold (where the chopper

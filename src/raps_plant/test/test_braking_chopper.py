@@ -148,3 +148,21 @@ def test_inconsistent_chopper_ratings_are_rejected(params):
         dataclasses.replace(params, nominal_current_a=150.0)
     with pytest.raises(ValueError, match="threshold_voltage_v = 1000"):
         dataclasses.replace(params, threshold_voltage_v=1000.0)
+
+
+@pytest.mark.parametrize("voltage_v, enabled", [(700.0, True), (700.0, False), (740.0, False)])
+def test_a_chopper_at_rest_with_nothing_rejected_is_left_exactly_as_it_is(chopper, voltage_v, enabled):
+    # What lets the supervisor skip stepping its copy of the chopper's state (power_management.py).
+    rest = chopper.initial_state()
+    assert chopper.at_rest(rest)
+    pack = signals.PackState(voltage_v=voltage_v, rejected_power_w=0.0)
+    state, out = chopper.step(rest, power_flow=signals.PowerFlow(chopper_enabled=enabled), pack=pack, dt_s=0.1)
+    assert (state.resistor_temperature_k, state.filtered_current_a, state.energy_j) == \
+        (rest.resistor_temperature_k, rest.filtered_current_a, rest.energy_j)
+    assert chopper.at_rest(state) and out.power_w == 0.0
+
+
+def test_a_chopper_that_dissipated_is_not_at_rest(chopper):
+    pack = signals.PackState(voltage_v=700.0, rejected_power_w=10e3)
+    state, _ = chopper.step(chopper.initial_state(), power_flow=signals.PowerFlow(), pack=pack, dt_s=0.1)
+    assert not chopper.at_rest(state)

@@ -253,7 +253,7 @@ def test_stalled_motor_draws_its_copper_and_inverter_losses(drive, params):
 def test_closed_form_motoring_limit_meets_the_power_limit(drive, params, speed_mps, power_limit_w):
     omega = drive.motor_speed_radps(speed_mps)
     envelope = drive.envelope_torque_nm(omega)
-    limit = drive._motoring_limit(envelope, omega, power_limit_w)
+    limit = drive.motoring_limit_nm(envelope, omega, power_limit_w)
     if drive.dc_power_w(envelope, omega) <= power_limit_w:
         assert limit == envelope
     else:
