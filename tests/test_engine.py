@@ -13,6 +13,7 @@ from raps_bms.bms import BmsState
 from raps_bms.soc_estimator import EstimatorState
 from raps_controller.mission import KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase
 from raps_controller.supervisor import SupervisorState
+from raps_controller.task_follower import TaskFollowState
 from raps_core import signals
 from raps_plant.braking_chopper import ChopperModelState
 from raps_plant.traction_drive import DriveModelState
@@ -184,7 +185,8 @@ def test_record_false_keeps_the_first_and_last_sample(config):
 
 # The per-step dataclasses whose __init__ is written out for mypyc (see raps_plant/signals.py).
 WRITTEN_OUT_INITS = (signals.DriveCommand, signals.DriveState, signals.Odometry, signals.PackState,
-                     signals.ChopperState, signals.PowerFlow, signals.MissionPhase, SupervisorState,
+                     signals.ChopperState, signals.PowerFlow, signals.MissionPhase, signals.TaskCommand,
+                     SupervisorState, TaskFollowState,
                      DriveModelState, VehicleState, ChopperModelState, PackModelState, EstimatorState, BmsState)
 
 
