@@ -1,10 +1,45 @@
-"""mypyc build of the RAPS model modules, shared by the setup.py of raps_plant, raps_bms and raps_controller.
+"""mypyc build of the RAPS model modules, shared by the setup.py of raps_core, raps_plant, raps_bms and
+raps_controller.
 
 Each setup.py runs this file by its path (``../mypyc_modules.py`` from the package folder, where
 colcon runs setup.py) and calls :func:`compiled_modules`.
+
+Every package's compiled modules form one mypyc group (a shared library ``<package>__mypyc`` plus a
+shim per module, installed in that package's own prefix). The signal classes of raps_core, which
+every model builds and reads each step, are their own group (:data:`SIGNALS_GROUP`). A model
+package's build hands mypyc the signal module as a second group of the same build, so the models
+read and build the signals as native classes (struct fields, unboxed floats, direct constructor
+calls through raps_core's export table); only the package's own group is compiled and installed,
+and at run time it links to raps_core's library. Without that second group mypyc sees the signals
+as plain Python classes: every field read is a generic attribute lookup and every float is boxed.
 """
 import os
 import sys
+
+# The package that owns the signal classes and the modules of its group (in its own folder).
+SIGNALS_GROUP = ('raps_core', ['signals'])
+
+
+def _group_paths(package, modules, package_dir):
+    return [os.path.join(package_dir, package, f'{name}.py') for name in modules]
+
+
+def _signal_sources(package, modules):
+    """The signal modules' source files: those of the raps_core folder next to this package's
+    (colcon's base path src/), else those installed with raps_core (a workspace that builds this
+    package against an installed raps_core). The same files raps_core's own build compiled, so the
+    two builds agree on the group's export table."""
+    beside = _group_paths(package, modules, os.path.join('..', package))
+    if all(os.path.isfile(path) for path in beside):
+        return beside
+    import importlib.util
+    spec = importlib.util.find_spec(package)
+    for location in (spec.submodule_search_locations or []) if spec is not None else []:
+        installed = [os.path.join(location, f'{name}.py') for name in modules]
+        if all(os.path.isfile(path) for path in installed):
+            return installed
+    raise RuntimeError(f'the sources of {package} ({", ".join(modules)}) are neither in ../{package} '
+                       f'nor installed: build {package} first')
 
 
 def compiled_modules(package, modules):
@@ -30,8 +65,18 @@ def compiled_modules(package, modules):
             build_base = args[i + 1]
         elif arg.startswith('--build-base='):
             build_base = arg.split('=', 1)[1]
-    target = os.path.join(build_base, 'mypyc')
+    # Not the 'mypyc' folder of a build with one group per package and no shared signal group: mypy's
+    # cache does not record the group layout, so such a folder would give back C built for the other
+    # layout (a raps_core library without the export table the model groups link to).
+    target = os.path.join(build_base, 'mypyc_groups')
+    own = _group_paths(package, modules, '.')
+    groups = [(own, package)]
+    signals_package, signals_modules = SIGNALS_GROUP
+    if package != signals_package:
+        groups.insert(0, (_signal_sources(signals_package, signals_modules), signals_package))
     # --ignore-missing-imports: PyYAML has no type information (its import is typed Any).
-    return mypycify(['--ignore-missing-imports', '--cache-dir', os.path.join(target, 'mypy_cache')]
-                    + [f'{package}/{name}.py' for name in modules],
-                    target_dir=target, group_name=package)
+    extensions = mypycify(['--ignore-missing-imports', '--cache-dir', os.path.join(target, 'mypy_cache')]
+                          + [path for paths, _ in groups for path in paths],
+                          target_dir=target, separate=groups)
+    # Only this package's group is built here; the signals' group is raps_core's, installed there.
+    return [ext for ext in extensions if ext.name.split('.')[0].split('__mypyc')[0] == package]
