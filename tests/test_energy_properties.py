@@ -73,7 +73,8 @@ def test_energy_balance_closes_at_every_step(case):
     residual = kpi.balance_residual_w(s)
     scale = (np.abs(s["pack.power_w"][1:]) + np.abs(s["drive_state.dc_power_w"][:-1])
              + s["power_flow.aux_power_w"][:-1] + s["power_flow.equipment_power_w"][:-1]
-             + s["power_flow.genset_power_w"][:-1] + s["chopper.power_w"][1:])
+             + s["power_flow.genset_power_w"][:-1] + s["power_flow.charger_power_w"][:-1]
+             + s["chopper.power_w"][1:])
     assert np.all(np.abs(residual) <= 1e-6 * scale + 1e-6)
     assert abs(k["energy_balance_error_kwh"]) < 1e-3 * k["energy_throughput_kwh"]
     # the pack's own energy counters agree with its terminal power

@@ -56,7 +56,8 @@ def test_run_ends_at_the_first_finished_step(short_run):
 def test_jacobi_pairing_pack_serves_the_previous_samples(config, short_run):
     s, _ = short_run
     demand_prev = (s["drive_state.dc_power_w"][:-1] + s["power_flow.aux_power_w"][:-1]
-                   + s["power_flow.equipment_power_w"][:-1] - s["power_flow.genset_power_w"][:-1])
+                   + s["power_flow.equipment_power_w"][:-1] - s["power_flow.genset_power_w"][:-1]
+                   - s["power_flow.charger_power_w"][:-1])
     np.testing.assert_allclose(s["pack.bus_demand_w"][1:], demand_prev, rtol=1e-12, atol=1e-9)
     # the drive at k used the command of k-1 and the speed of k-1
     drive = engine.Components(config, SHORT).drive
@@ -183,7 +184,7 @@ def test_record_false_keeps_the_first_and_last_sample(config):
         np.testing.assert_allclose(bare[key], full[key][[0, -1]], rtol=1e-12)
 
 
-# The per-step dataclasses whose __init__ is written out for mypyc (see raps_plant/signals.py).
+# The per-step dataclasses whose __init__ is written out for mypyc (see raps_core/signals.py).
 WRITTEN_OUT_INITS = (signals.DriveCommand, signals.DriveState, signals.Odometry, signals.PackState,
                      signals.ChopperState, signals.PowerFlow, signals.MissionPhase, signals.TaskCommand,
                      SupervisorState, TaskFollowState,

@@ -127,7 +127,11 @@ def _run_case(changes) -> str:
     if problem is None:
         # A result printed as good: the pack's SOC stayed physical and the time is the mission's.
         assert np.all((series["pack.soc"] >= -1e-9) & (series["pack.soc"] <= 1.0 + 1e-9))
-        assert kpis["mission_completed"] and kpis["sim_time_s"] > 0.0
+        assert kpis["sim_time_s"] > 0.0
+        if not kpis["mission_completed"]:
+            # Ran to its end short of a target (e.g. a drive too weak to move): it says so.
+            assert "mission incomplete" in kpis["mission_outcome"]
+            return "incomplete"
     return "ok" if problem is None else "flagged"
 
 

@@ -122,6 +122,8 @@ def test_analyze_of_the_graph_bag_equals_the_run_summary(graph_run):
             continue
         if value is None:
             assert analysed[key] is None, key
+        elif isinstance(value, (str, bool)):
+            assert analysed[key] == value, key
         else:
             assert analysed[key] == pytest.approx(value, rel=1e-3, abs=1e-9), key
     assert sorted(p.name for p in (out / "analysis").glob("*.png"))

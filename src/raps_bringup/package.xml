@@ -23,6 +23,8 @@
   <exec_depend>raps_analysis</exec_depend>
   <build_depend>raps_service</build_depend>
   <exec_depend>raps_service</exec_depend>
+  <build_depend>raps_fleet</build_depend>
+  <exec_depend>raps_fleet</exec_depend>
   <exec_depend>raps_msgs</exec_depend>
   <exec_depend>rclpy</exec_depend>
   <exec_depend>rosgraph_msgs</exec_depend>

@@ -24,11 +24,11 @@ setup(
     zip_safe=True,
     maintainer='RAPS developers',
     maintainer_email='raps@example.com',
-    description='RAPS node framework: the lockstep stepping scheduler, the LockstepNode base class, ROS-parameter adapter, QoS profiles.',
+    description='RAPS node framework: the lockstep stepping scheduler, the LockstepNode base class, ROS-parameter adapter, QoS profiles, diagnostics, the node container.',
     license='Apache-2.0',
     entry_points={
         'console_scripts': [
-
+            'raps_container = raps_lockstep.container:main',
         ],
     },
 )

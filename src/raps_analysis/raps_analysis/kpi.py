@@ -12,9 +12,11 @@ Semantics
 - ``energy_regen_kwh``: regenerated energy actually accepted by the pack. In the Jacobi lockstep the
   pack sample at t_k served the bus demand of the drive and power-flow samples at t_{k-1}, so the
   pack's charging power at k, max(−pack.power_w[k], 0), is attributed to the drive's returned power
-  at k−1, max(−drive_state.dc_power_w[k−1], 0), first, and only the rest to the genset.
+  at k−1, max(−drive_state.dc_power_w[k−1], 0), first, and only the rest to the genset and a charger.
   ``energy_regen_generated_kwh`` is what the drive returned to the bus (Σ_{k≥1} max(−dc, 0)·dt).
 - ``energy_chopper_kwh``: Σ chopper.power_w·dt; ``energy_genset_kwh``: Σ genset_power_w·dt;
+  ``energy_charger_kwh``: Σ charger_power_w·dt (a charger feeding the bus; a series without it, a bag
+  recorded before the field existed, has had no charger);
   ``fuel_kg``: Σ genset_fuel_rate_kgps·dt; ``co2_kg`` = fuel × the genset's CO₂ factor.
 - ``peak_propulsion_efficiency``: the largest mechanical-power-at-the-wheel / electrical-power-at-the-
   battery ratio over the samples where the drive is motoring with P_DC ≥ ``MIN_PROPULSION_POWER_W``.
@@ -25,7 +27,7 @@ Semantics
   used. ``propulsion_efficiency_steady_peak`` is the same over steady-speed intervals only
   (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``). NaN when no sample qualifies.
 - Energy audit (FASTSim style, sources = sinks + losses): at every step k ≥ 1, with the pairing above,
-      pack.power_w[k] + genset[k−1] = drive dc[k−1] + aux[k−1] + equipment[k−1]
+      pack.power_w[k] + genset[k−1] + charger[k−1] = drive dc[k−1] + aux[k−1] + equipment[k−1]
                                       + chopper.power_w[k] + unabsorbed[k] − pack.unserved_power_w[k]
   where unabsorbed = max(pack.rejected_power_w − chopper.power_w, 0) is surplus neither the pack nor
   the resistor took (friction brakes). ``energy_balance_error_kwh`` is Σ(lhs − rhs)·dt; a
@@ -60,15 +62,22 @@ def _kwh(power_w: np.ndarray, dt_s: float) -> float:
     return float(np.sum(power_w) * dt_s / J_PER_KWH)
 
 
+def charger_power_w(series: Mapping[str, np.ndarray]) -> np.ndarray:
+    """``power_flow.charger_power_w`` [W], zeros for a series recorded without the field."""
+    charger = series.get("power_flow.charger_power_w")
+    return np.zeros(len(series["power_flow.genset_power_w"])) if charger is None else charger
+
+
 def balance_residual_w(series: Mapping[str, np.ndarray]) -> np.ndarray:
     """Per-step residual lhs − rhs of the bus balance [W] for k = 1..N (see module docstring)."""
     dc = series["drive_state.dc_power_w"]
     aux = series["power_flow.aux_power_w"] + series["power_flow.equipment_power_w"]
     gen = series["power_flow.genset_power_w"]
+    charger = charger_power_w(series)
     pack = series["pack.power_w"]
     chopper = series["chopper.power_w"]
     unabsorbed = np.maximum(series["pack.rejected_power_w"] - chopper, 0.0)
-    lhs = pack[1:] + gen[:-1]
+    lhs = pack[1:] + gen[:-1] + charger[:-1]
     rhs = dc[:-1] + aux[:-1] + chopper[1:] + unabsorbed[1:] - series["pack.unserved_power_w"][1:]
     return lhs - rhs
 
@@ -124,11 +133,12 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
     regen_generated_kwh = _kwh(np.maximum(-dc[1:], 0.0), dt_s)
     aux_kwh = _kwh(aux, dt_s)
     genset_kwh = _kwh(gen[1:], dt_s)
+    charger_kwh = _kwh(charger_power_w(series)[1:], dt_s)
     chopper_kwh = _kwh(series["chopper.power_w"][1:], dt_s)
 
     residual = balance_residual_w(series)
     error_kwh = _kwh(residual, dt_s)
-    throughput_kwh = traction_kwh + regen_generated_kwh + aux_kwh + genset_kwh + chopper_kwh
+    throughput_kwh = traction_kwh + regen_generated_kwh + aux_kwh + genset_kwh + chopper_kwh + charger_kwh
     relative = abs(error_kwh) / throughput_kwh if throughput_kwh > 0.0 else 0.0
     if relative > BALANCE_TOLERANCE:
         LOG.warning("energy balance error %.6f kWh is %.3g %% of the %.3f kWh throughput (tolerance %.3g %%)",
@@ -145,6 +155,7 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
         "energy_regen_generated_kwh": regen_generated_kwh,
         "energy_chopper_kwh": chopper_kwh,
         "energy_genset_kwh": genset_kwh,
+        "energy_charger_kwh": charger_kwh,
         "fuel_kg": fuel,
         "co2_kg": fuel * co2_kg_per_kg_fuel,
         "soc_start": float(series["pack.soc"][0]),
@@ -165,6 +176,7 @@ _UNITS = (("sim_time_s", "simulated time", "s", "{:.1f}"), ("wall_time_s", "wall
           ("energy_regen_kwh", "regen accepted by the pack", "kWh", "{:.4f}"),
           ("energy_chopper_kwh", "braking chopper", "kWh", "{:.4f}"),
           ("energy_genset_kwh", "genset to bus", "kWh", "{:.4f}"),
+          ("energy_charger_kwh", "charger to bus", "kWh", "{:.4f}"),
           ("fuel_kg", "fuel", "kg", "{:.4f}"), ("co2_kg", "CO2", "kg", "{:.4f}"),
           ("soc_start", "SOC start", "-", "{:.4f}"), ("soc_end", "SOC end", "-", "{:.4f}"),
           ("soc_estimated_end", "SOC estimated end", "-", "{:.4f}"),

@@ -12,14 +12,15 @@ DT = 0.5
 
 
 def series(dc, aux, gen=None, chopper=None, fuel=None, speed=None, force=None, mode=None,
-           efficiency=None, charge_limit=math.inf, discharge_limit=math.inf):
+           efficiency=None, charge_limit=math.inf, discharge_limit=math.inf, charger=None):
     """A consistent run built the way the engine pairs it: pack at k serves the demand of k-1."""
     dc = np.asarray(dc, float)
     n = len(dc)
     aux = np.full(n, aux, float)
     gen = np.zeros(n) if gen is None else np.asarray(gen, float)
+    charger = np.zeros(n) if charger is None else np.asarray(charger, float)
     demand = np.zeros(n)
-    demand[1:] = dc[:-1] + aux[:-1] - gen[:-1]
+    demand[1:] = dc[:-1] + aux[:-1] - gen[:-1] - charger[:-1]
     pack = np.clip(demand, -charge_limit, discharge_limit)
     rejected = np.maximum(pack - demand, 0.0)
     unserved = np.maximum(demand - pack, 0.0)
@@ -39,6 +40,7 @@ def series(dc, aux, gen=None, chopper=None, fuel=None, speed=None, force=None, m
         "power_flow.aux_power_w": aux * 0.25,
         "power_flow.equipment_power_w": aux * 0.75,
         "power_flow.genset_power_w": gen,
+        "power_flow.charger_power_w": charger,
         "power_flow.genset_fuel_rate_kgps": np.zeros(n) if fuel is None else np.asarray(fuel, float),
         "pack.power_w": pack, "pack.bus_demand_w": demand, "pack.rejected_power_w": rejected,
         "pack.unserved_power_w": unserved, "pack.energy_out_j": out, "pack.energy_in_j": inn,
@@ -81,6 +83,33 @@ def test_genset_charging_is_not_counted_as_regen():
     # sample 2: pack charged by 5 + 10 - 1 = 14 kW, of which 5 kW regen; sample 3: 9 kW genset only
     assert k["energy_regen_kwh"] == pytest.approx(5e3 * DT / 3.6e6)
     assert k["energy_genset_kwh"] == pytest.approx(20e3 * DT / 3.6e6)
+
+
+def test_a_charger_is_a_bus_source_and_not_regen():
+    # Standing at a charger of 20 kW with 1 kW of loads and a pack that takes 12 kW: the chopper gets the
+    # 7 kW the pack rejects; a regenerative sample in between is still regen.
+    charger = [0, 20e3, 20e3, 20e3, 0, 0]
+    s = series(dc=[0, 0, -5e3, 0, 0, 0], aux=1e3, charger=charger, charge_limit=12e3)
+    k = kpi.compute(s, DT)
+    assert k["energy_charger_kwh"] == pytest.approx(3 * 20e3 * DT / 3.6e6)
+    assert k["energy_regen_kwh"] == pytest.approx(5e3 * DT / 3.6e6)
+    # the pack serves 1 kW before and after the charger, and takes its 12 kW limit while it feeds
+    assert k["energy_consumed_kwh"] == pytest.approx((2 * 1e3 - 3 * 12e3) * DT / 3.6e6)
+    assert abs(k["energy_balance_error_kwh"]) < 1e-12
+    assert np.abs(kpi.balance_residual_w(s)).max() < 1e-9
+    assert k["energy_throughput_kwh"] == pytest.approx(
+        k["energy_regen_generated_kwh"] + k["energy_aux_kwh"] + k["energy_chopper_kwh"] + k["energy_charger_kwh"])
+    # Without the charger in the audit, its energy would appear as an error.
+    missing = dict(s, **{"power_flow.charger_power_w": np.zeros(len(charger))})
+    assert kpi.compute(missing, DT)["energy_balance_error_kwh"] == pytest.approx(-k["energy_charger_kwh"])
+
+
+def test_a_series_without_the_charger_field_has_had_no_charger():
+    s = series(dc=[0, 20e3, -10e3, 0], aux=2e3)
+    k = kpi.compute(s, DT)
+    del s["power_flow.charger_power_w"]
+    old = kpi.compute(s, DT)
+    assert old["energy_charger_kwh"] == 0.0 and old == k
 
 
 def test_a_misplaced_sample_breaks_the_balance_and_warns(caplog):

@@ -1,8 +1,11 @@
-"""`raps bench`: the speed figures of issue 3 and 4, printed, never asserted in tests.
+"""`raps bench`: the speed figures, printed, never asserted in tests.
 
 - in-process engine: the 2-hour shift at 0.1 s (goal: < 1 s wall, >= 7 200 x real time);
 - node graph: the same mission through five node processes (goal: >= 100 x real time);
-- bag reading: read_series on a bag of the 2-hour size (goal: analysis < 10 s).
+- bag reading: read_series on a bag of the 2-hour size (goal: analysis < 10 s);
+- service: the seed-000 service vehicle's backward-looking engine on its UDDS day (steps/s, × real time);
+- study: a design study on 1 and 2 Dask workers against bare runs and a process pool;
+- fleet: how many vehicles run at real time and their memory, one process per node and composed.
 """
 from __future__ import annotations
 
@@ -20,8 +23,9 @@ from raps_bringup.graph_run import DEFAULT_WINDOW
 from raps_bringup.run_cmd import cpu_list, step_seconds
 
 
-# service: the backward-looking engine on a UDDS service day; study: Dask against a process pool.
-PARTS = ("inprocess", "graph", "bag", "service", "study")
+# service: the backward-looking engine on a UDDS service day; study: Dask against a process pool;
+# fleet: vehicles held at real time and memory per vehicle, per process mode.
+PARTS = ("inprocess", "graph", "bag", "service", "study", "fleet")
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -135,6 +139,9 @@ def main(args: argparse.Namespace) -> int:
         from raps_study import bench as study_bench
         results["study"] = _timed("design study: 1 and 2 Dask workers, bare runs, a process pool",
                                   study_bench.benchmark)
+    if "fleet" in parts:
+        from raps_bringup import fleet_bench
+        results["fleet"] = _timed("fleet at real time: process per node and composed", fleet_bench.benchmark)
     for part, figures in results.items():
         print(f"{part}:")
         for key, value in figures.items():

@@ -24,6 +24,7 @@ rclpy is imported only inside :func:`run_graph`.
 """
 from __future__ import annotations
 
+import math
 import os
 import signal
 import sys
@@ -33,7 +34,9 @@ from pathlib import Path
 from typing import Any
 
 from raps_bringup import discovery, domain_lease, placement, shm_cleanup, shutdown
-from raps_bringup.processes import NodeProcess, node_command, ros_arguments, stop_processes
+from raps_bringup.graph_processes import (SideNode, composed_placement, node_parameters,  # noqa: F401
+                                          node_processes, process_count)
+from raps_bringup.processes import NodeProcess, stop_processes
 from raps_core import cdr, graph
 from raps_core.graph import NodeSpec, Topic
 
@@ -52,7 +55,11 @@ FOREIGN_DISCOVERY_S = 3.0
 STALL_TIMEOUT_S = 20.0
 DRAIN_TIMEOUT_S = 2.0
 DEFAULT_WINDOW = 64
+# None: a process per node; "vehicle": a raps_container per vehicle; "all": one for every node.
+COMPOSED_MODES = (None, "vehicle", "all")
 MAX_WINDOW = graph.MAX_WINDOW
+# The fastest multiple of real time a paced run may ask for (beyond it the clock just runs flat out).
+MAX_RATE = 1000.0
 
 
 @dataclass(frozen=True)
@@ -77,6 +84,18 @@ class GraphConfig:
     best_effort: bool = True
     # The ROS domain to lease (None: ROS_DOMAIN_ID, else 0; -1: the lowest free one).
     domain_id: int | None = None
+    # One of COMPOSED_MODES: how the nodes are grouped into processes.
+    composed: str | None = None
+    # Live mode (raps run --live): the clock at ``rate`` times real time, step by step; no mission end
+    # (a vehicle whose mission is done keeps stepping) and no step limit: the run ends on a signal.
+    live: bool = False
+    rate: float = 1.0
+    # Per vehicle (namespace): its own parameter file instead of params_file, and -p overrides by node
+    # on top of ``overrides`` (graph_processes.node_parameters).
+    vehicle_params_files: dict[str, Path] = field(default_factory=dict)
+    vehicle_overrides: dict[str, dict[str, dict[str, Any]]] = field(default_factory=dict)
+    # Nodes beside the graph (live mode: each vehicle's task server), supervised and stopped with it.
+    side_nodes: tuple[SideNode, ...] = ()
     foreign_discovery_s: float = FOREIGN_DISCOVERY_S
 
     def __post_init__(self) -> None:
@@ -87,6 +106,12 @@ class GraphConfig:
             raise ValueError(f"window = {self.window} is outside the allowed range [1, {MAX_WINDOW}]")
         if len(set(self.namespaces)) != len(self.namespaces):
             raise ValueError(f"namespaces must be distinct, got {self.namespaces}")
+        if self.composed not in COMPOSED_MODES:
+            raise ValueError(f"composed = {self.composed!r} is not one of {COMPOSED_MODES}")
+        if not (math.isfinite(self.rate) and 0.0 < self.rate <= MAX_RATE):
+            raise ValueError(f"rate = {self.rate!r} is outside the allowed range (0, {MAX_RATE:g}]")
+        if self.live and not self.realtime:
+            raise ValueError("live mode runs in real time (realtime must be true)")
 
     @property
     def dt_ns(self) -> int:
@@ -116,20 +141,6 @@ def vehicle_topic(namespace: str, topic: str) -> str:
     return f"{namespace}/{topic}" if namespace else f"/{topic}"
 
 
-def node_processes(cfg: GraphConfig, env: dict[str, str] | None = None) -> list[NodeProcess]:
-    """The node processes of a run, by vehicle, then node (not started); ``env`` is their environment."""
-    processes = []
-    for ns in cfg.namespaces:
-        for spec in cfg.nodes:
-            parameters = {"use_sim_time": True, "sim.step_s": float(cfg.step_s),
-                          "sim.best_effort": cfg.best_effort, "sim.batched_inputs": cfg.best_effort,
-                          **cfg.overrides.get(spec.name, {})}
-            log = cfg.log_dir / f"{ns.strip('/').replace('/', '_') or 'root'}_{spec.name}.log"
-            processes.append(NodeProcess(spec, ns, node_command(spec)
-                                         + ros_arguments(ns, cfg.params_file, parameters), log, env=env))
-    return processes
-
-
 def run_graph(cfg: GraphConfig, lease: domain_lease.DomainLease | None = None) -> RunResult:
     """Start the graph, step it to the end of the mission (or a fault), record, stop; never raises
     on a node fault or signal (see :class:`RunResult`).
@@ -147,7 +158,7 @@ def run_graph(cfg: GraphConfig, lease: domain_lease.DomainLease | None = None) -
 def _run_leased(cfg: GraphConfig, lease: domain_lease.DomainLease) -> RunResult:
     wall_start = time.perf_counter()
     cpu_start = time.process_time()
-    participants = len(cfg.namespaces) * len(cfg.nodes) + 1
+    participants = process_count(len(cfg.namespaces), len(cfg.nodes), cfg.composed, len(cfg.side_nodes)) + 1
     dds_env = discovery.run_environment(lease.domain_id, participants, cfg.log_dir)
     saved_env = {name: os.environ.get(name) for name in dds_env}
     os.environ.update(dds_env)
@@ -233,8 +244,12 @@ class _Run:
         cfg = self.cfg
         policy = None if cfg.realtime else placement.batch_scheduling()
         own_cpus = os.sched_getaffinity(0)
-        cpus = None if cfg.realtime else placement.cpu_placement(len(cfg.namespaces), cfg.nodes,
-                                                                 sorted(own_cpus))
+        if cfg.realtime:
+            cpus = None
+        elif cfg.composed is not None:
+            cpus = composed_placement(len(cfg.namespaces), sorted(own_cpus), cfg.composed)
+        else:
+            cpus = placement.cpu_placement(len(cfg.namespaces), cfg.nodes, sorted(own_cpus))
         # A context of its own: destroyed at the end, so the participant (and the shared-memory files
         # Fast DDS keeps for it) is gone before the cleaning, and a process may run graphs in turn.
         context = rclpy.Context()

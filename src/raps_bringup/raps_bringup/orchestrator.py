@@ -25,15 +25,14 @@ from pathlib import Path
 from typing import Any
 
 from raps_bringup import (CommandError, discovery, domain_lease, mission_check, param_file, run_checks,
-                          run_report)
-from raps_bringup.config import Config, load_config
+                          run_inputs, run_report)
+from raps_bringup.config import Config
 from raps_bringup.engine import (EXIT_MISSION_INCOMPLETE, check_components, default_max_steps,
                                  incomplete_message)
+from raps_bringup import graph_run
 from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, run_graph
 from raps_controller.mission import Mission
 from raps_core import graph
-from raps_core.parameters import check_step_s
-from raps_core.share import vehicle_config
 
 MISSION_FILE = "mission.yaml"
 
@@ -61,20 +60,17 @@ class RunPlan:
 
 def plan_from_args(args: argparse.Namespace, max_steps: int | None = None) -> RunPlan:
     """Validate the whole run up front; ValueError naming the culprit."""
-    config_path = Path(vehicle_config() if args.config is None else args.config)
-    config = load_config(config_path)
-    resolved = mission_check.resolve(args.mission)
-    mission = resolved.mission
-    if args.gradient_permille is not None:
-        mission = mission.with_gradient(args.gradient_permille)
-    step_s = config.step_s if args.step_s is None else check_step_s(args.step_s, "--step-s")
+    inputs = run_inputs.from_args(args)
+    config, config_path, resolved = inputs.config, inputs.config_path, inputs.resolved
+    mission, step_s = inputs.mission, inputs.step_s
     # The checks across parameters the models make when built: before the nodes build them.
     check_components(config, mission)
     run_checks.check_namespace(args.namespace)
     namespaces = vehicle_namespaces(args.namespace, args.vehicles)
-    discovery.needs_profile(len(namespaces) * len(graph.NODES) + 1)
+    discovery.needs_profile(graph_run.process_count(len(namespaces), len(graph.NODES),
+                                                    getattr(args, "composed", None)) + 1)
     limit = default_max_steps(mission, step_s) if max_steps is None else max_steps
-    return RunPlan(config, config_path.resolve(), resolved, mission, step_s, namespaces, limit)
+    return RunPlan(config, config_path, resolved, mission, step_s, namespaces, limit)
 
 
 def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = DEFAULT_WINDOW,
@@ -96,7 +92,8 @@ def config_from_args(args: argparse.Namespace, out_dir: Path, *, window: int = D
                       bag_dir=out_dir / "bag", log_dir=out_dir / "logs", overrides=overrides,
                       window=1 if args.realtime else window, realtime=bool(args.realtime),
                       best_effort=not (args.realtime or getattr(args, "reliable", False)),
-                      max_steps=plan.max_steps, domain_id=getattr(args, "domain_id", None))
+                      max_steps=plan.max_steps, domain_id=getattr(args, "domain_id", None),
+                      composed=getattr(args, "composed", None))
     return cfg, plan.mission
 
 
@@ -154,18 +151,25 @@ def _report(args: argparse.Namespace, cfg: GraphConfig, plan: RunPlan, result: A
     all_kpis = {}
     notes = [f"ROS domain {result.domain_id}"] + ([] if completed else ["the mission did not finish "
                                                                          "within its step limit"])
+    day = plan.config.extra.get("duty_day")
     for ns in cfg.namespaces:
-        series, kpis = run_report.series_and_kpis(cfg, ns)
+        series, kpis = run_report.series_and_kpis(cfg, ns, mission=plan.mission, day=day,
+                                                  within_limit=completed)
         kpis["wall_time_s"] = result.wall_time_s
-        kpis["mission_completed"] = completed
         kpis["ros_domain_id"] = result.domain_id
+        if completed and not kpis["mission_completed"]:
+            print(f"raps run: {ns + ': ' if ns else ''}{kpis['mission_outcome']}", file=sys.stderr)
+            status = status or EXIT_MISSION_INCOMPLETE
+            notes_ns = notes + [kpis["mission_outcome"]]
+        else:
+            notes_ns = notes
         if not completed:
             message = incomplete_message(plan.mission.name, plan.max_steps, plan.step_s,
                                          int(series["mission_phase.index"][-1]),
                                          str(series["mission_phase.name"][-1]), float(series["pack.soc"][-1]))
             print(f"raps run: {ns + ': ' if ns else ''}{message}; the KPIs are of the part that ran",
                   file=sys.stderr)
-        run_report.write_report(out_dir, cfg, ns, series, plan.mission.name, notes=notes)
+        run_report.write_report(out_dir, cfg, ns, series, plan.mission.name, notes=notes_ns, day=day)
         all_kpis[ns] = kpis
         problem = run_checks.result_problem(kpis)
         if problem:

@@ -27,6 +27,8 @@ from raps_core.graph import NodeSpec
 
 STOP_GRACE_S = 2.0
 LOG_TAIL_LINES = 6
+# The composed mode's process: several lockstep nodes on one executor (raps_lockstep.container).
+CONTAINER = NodeSpec("raps_container", "raps_lockstep", "raps_container", "raps_lockstep.container")
 
 
 def node_command(spec: NodeSpec) -> list[str]:
@@ -65,6 +67,14 @@ def ros_arguments(namespace: str, params_file: Path, parameters: Mapping[str, An
     args += ["--params-file", str(params_file)]
     for name, value in parameters.items():
         args += ["-p", f"{name}:={ros_value(value)}"]
+    return args
+
+
+def container_arguments(nodes: Sequence[tuple[str, list[str]]]) -> list[str]:
+    """The ``raps_container`` arguments of ``nodes``: ``--node NAME`` and its own ``--ros-args`` each."""
+    args: list[str] = []
+    for name, ros_args in nodes:
+        args += ["--node", name, *ros_args]
     return args
 
 

@@ -43,11 +43,19 @@ from raps_bringup.processes import NodeProcess, describe_exit
 from raps_bringup.start_gate import links_report, unmatched_links
 from raps_bringup.step_commit import NS_PER_S, StepCommitter
 from raps_core import cdr, graph, signals
+from raps_lockstep import diagnostics
 from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_QOS, DIAGNOSTICS_QOS, LINKS_QOS, LINKS_TOPIC,
                                STEP_QOS)
-from raps_msgs.msg import MissionPhase, RecordBatch
+from raps_msgs.msg import MissionPhase, RecordBatch, TaskCommand
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 NODE_NAME = "raps_orchestrator"
+TASK_COMMAND_TOPIC = "task/command"
+TASK_COMMAND_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                              depth=10, durability=DurabilityPolicy.VOLATILE)
+# What the task server offers (raps_fleet.task_server_node.COMMAND_QOS), as the bag records it.
+TASK_COMMAND_OFFER = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                                depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CPU_MARK_PERIOD_S = 5.0
 
 
@@ -62,6 +70,7 @@ class Recorder(Node):
                          start_parameter_services=False, context=context)
         self.cfg = cfg
         self.processes = processes
+        self._writer = writer
         self.domain_id = domain_id
         self._on_clock_start = on_clock_start
         # CPU seconds of every node when the graph last stepped (refreshed while it steps): a stall
@@ -77,7 +86,8 @@ class Recorder(Node):
         self.commit = StepCommitter(
             [[vehicle_topic(ns, t) for t in step_topics] for ns in cfg.namespaces], len(cfg.nodes),
             cfg.dt_ns, window=cfg.window, realtime=cfg.realtime, max_steps=cfg.max_steps, writer=writer,
-            is_finished=lambda data: phase_codec.decode(data).finished, publish_clock=self._publish_clock)
+            is_finished=lambda data: phase_codec.decode(data).finished, publish_clock=self._publish_clock,
+            live=cfg.live, rate=cfg.rate)
         self.draining_since: float | None = None
         self.outcome: tuple[str, int, str] | None = None
         self.unknown_topics: set[str] = set()
@@ -91,16 +101,41 @@ class Recorder(Node):
             for topic in step_topics:
                 full_names[topic] = full = vehicle_topic(ns, topic)
                 writer.add_topic(full, self.topics[topic].msg_type, [step_qos])
-            full_names[graph.DIAGNOSTICS_TOPIC] = full = vehicle_topic(ns, graph.DIAGNOSTICS_TOPIC)
-            writer.add_topic(full, "diagnostic_msgs/msg/DiagnosticArray", [DIAGNOSTICS_QOS] * len(cfg.nodes))
+            # /diagnostics is absolute, where diagnostic aggregators listen: one topic for every vehicle,
+            # whose statuses differ in name and hardware_id (each node's full name, raps_lockstep).
+            full_names[graph.DIAGNOSTICS_TOPIC] = diagnostics.TOPIC
+            if v == 0:
+                writer.add_topic(diagnostics.TOPIC, "diagnostic_msgs/msg/DiagnosticArray",
+                                 [DIAGNOSTICS_QOS] * (len(cfg.nodes) * len(cfg.namespaces)))
             self.tap_subs.append(self.create_subscription(
                 RecordBatch, vehicle_topic(ns, graph.RECORD_TAP_TOPIC),
                 functools.partial(self._on_batch, v, full_names), step_qos, raw=True))
             self.create_subscription(DiagnosticArray, vehicle_topic(ns, LINKS_TOPIC), self._on_links,
                                      LINKS_QOS)
+            if cfg.live:
+                self._record_task_commands(writer, ns)
         self.create_timer(POLL_PERIOD_S, self._supervise)
         if cfg.realtime:
-            self.create_timer(min(cfg.step_s, POLL_PERIOD_S) / 2.0, self._realtime_tick)
+            self.create_timer(min(cfg.step_s / cfg.rate, POLL_PERIOD_S) / 2.0, self._realtime_tick)
+
+    def _record_task_commands(self, writer: BagWriter, ns: str) -> None:
+        """Live mode: what the vehicle's task server asks of it, recorded as it comes (stamped with the
+        observation it answers); reliable volatile matches the server's latched publisher."""
+        topic = vehicle_topic(ns, TASK_COMMAND_TOPIC)
+        writer.add_topic(topic, "raps_msgs/msg/TaskCommand", [TASK_COMMAND_OFFER])
+
+        def on_command(data: bytes) -> None:
+            if self.outcome is None and self.commit.clock_started:
+                self._write_side(topic, data)
+
+        self.create_subscription(TaskCommand, topic, on_command, TASK_COMMAND_QOS, raw=True)
+
+    def _write_side(self, topic: str, data: bytes) -> None:
+        try:
+            self._writer.write(topic, data, cdr.cdr_stamp_ns(data))
+        except OSError as err:
+            self._finish("bag_error", EXIT_BAG_ERROR, f"cannot write the bag at {self.cfg.bag_dir}: "
+                         f"{err.strerror or err}")
 
     # -- start gate -------------------------------------------------------------------------
     def _on_links(self, msg: Any) -> None:

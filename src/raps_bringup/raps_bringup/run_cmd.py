@@ -11,7 +11,7 @@ import argparse
 import math
 import os
 
-from raps_bringup import domain_lease, engine, orchestrator
+from raps_bringup import CommandError, domain_lease, engine, orchestrator, overrides
 from raps_core import graph
 from raps_core.parameters import STEP_S_RANGE
 
@@ -76,6 +76,30 @@ def _positive_int(text: str) -> int:
     return value
 
 
+def _rate(text: str) -> float:
+    """``--rate``: a multiple of real time in (0, 1000]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must be a number, got {text!r}') from None
+    if not (math.isfinite(value) and 0.0 < value <= 1000.0):
+        raise argparse.ArgumentTypeError(f'must be in (0, 1000] (times real time), got {text}')
+    return value
+
+
+def _broker_url(text: str) -> str:
+    """``--vda5050``: ``mqtt://HOST:PORT`` (port 1883 if left out)."""
+    from urllib.parse import urlparse
+    try:
+        parsed = urlparse(text)
+        port = parsed.port
+    except ValueError:
+        raise argparse.ArgumentTypeError(f'must look like mqtt://HOST:PORT, got {text!r}') from None
+    if parsed.scheme != 'mqtt' or not parsed.hostname or parsed.path not in ('', '/'):
+        raise argparse.ArgumentTypeError(f'must look like mqtt://HOST:PORT, got {text!r}')
+    return f'mqtt://{parsed.hostname}:{port or 1883}'
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument('--engine', choices=sorted(ENGINES), default='graph',
                         help='graph: the five nodes as separate processes, recorded to an MCAP bag; '
@@ -107,8 +131,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is '
                              'placed on them (default: all the CPUs this process may use; '
                              'placement.cpu_placement)')
+    parser.add_argument('--composed', nargs='?', const='vehicle', choices=('vehicle', 'all'), default=None,
+                        help='run the nodes composed, several in one process on one executor (raps_container, '
+                             'as a ROS 2 component container does): one process per vehicle (vehicle, the '
+                             'default of the flag) or one for all; same results, a fraction of the memory '
+                             '(default: one process per node)')
+    parser.add_argument('--live', action='store_true',
+                        help='keep the graph up in real time (times --rate) for a fleet stack: reliable '
+                             'topics, /clock step by step, each vehicle with a task server (the '
+                             'raps_msgs/action/Task action "task"), no mission end; runs until Ctrl-C '
+                             '(SIGINT) or SIGTERM, the bag recording throughout (exit status 128 + the signal)')
+    parser.add_argument('--rate', type=_rate, default=None, metavar='R',
+                        help='with --live: run at R times real time, 0 < R <= 1000 (default: 1)')
+    parser.add_argument('--fleet', metavar='FLEET.yaml', default=None,
+                        help='the vehicles from a fleet file, each with its configuration, mission or '
+                             'task list, start SOC and overrides; a fleet entry wins over the command '
+                             'line (README "Fleet integration"; raps_bringup.fleet_file)')
+    parser.add_argument('--vda5050', type=_broker_url, default=None, metavar='mqtt://HOST:PORT',
+                        help='with --live: a VDA 5050 v2.1 bridge per vehicle on this MQTT broker')
     parser.add_argument('--json', action='store_true',
                         help='print the KPIs as one JSON object on stdout')
+    overrides.add_arguments(parser)
     parser.add_argument('--vehicle', choices=sorted(graph.GRAPHS), default='apla100e',
                         help='vehicle configuration: the APLA100-E (seed 002) or a seed-000 service '
                              'vehicle, whose day is its configuration\'s (no --mission) '
@@ -127,6 +170,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def main(args: argparse.Namespace) -> int:
     if args.cpus is not None:
         os.sched_setaffinity(0, args.cpus)
+    if args.live or args.fleet is not None:
+        # Vehicles that may differ, kept up for a fleet stack (raps_bringup.live).
+        if args.engine != 'graph' or args.vehicle != 'apla100e':
+            raise CommandError('--live and --fleet run the APLA100-E node graph: leave out --engine '
+                               'inprocess and --vehicle (a fleet file names each vehicle\'s configuration)')
+        from raps_bringup import live
+        return int(live.main(args))
+    if args.rate is not None or args.vda5050 is not None:
+        raise CommandError('--rate and --vda5050 belong to a live run: give --live too')
     if args.vehicle != 'apla100e':
         # A seed-000 service vehicle (raps_service): its own day, graph and KPIs, both engines.
         from raps_bringup import service_run

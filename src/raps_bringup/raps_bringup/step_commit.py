@@ -13,6 +13,8 @@ advance the clock, when a vehicle has ended. A plain class; the recorder node on
   messages (run ahead within the window) are dropped. Diagnostics are recorded up to that step: the
   nodes publish them at the first step at or after each whole second (:func:`diagnostics_stamps`),
   which tells how many are still to come (:meth:`StepCommitter.drained`).
+- Live (``live``): no vehicle ends, whatever its MissionPhase says (a vehicle between tasks stands and
+  keeps stepping); the run ends on a signal. A real-time clock runs at ``rate`` times the wall clock.
 """
 from __future__ import annotations
 
@@ -68,7 +70,7 @@ class StepCommitter:
     def __init__(self, step_topics: Sequence[Sequence[str]], n_nodes: int, dt_ns: int, *,
                  window: int, realtime: bool, max_steps: int | None, writer: BagWriter,
                  is_finished: Callable[[bytes], bool], publish_clock: Callable[[int], bytes],
-                 now: Callable[[], float] = time.monotonic) -> None:
+                 now: Callable[[], float] = time.monotonic, live: bool = False, rate: float = 1.0) -> None:
         self.step_topics = [tuple(topics) for topics in step_topics]
         self.n_topics = len(self.step_topics[0])
         self.n_nodes = n_nodes
@@ -76,6 +78,8 @@ class StepCommitter:
         self.window = window
         self.realtime = realtime
         self.max_steps = max_steps
+        self.live = live
+        self.rate = rate
         self._writer = writer
         self._is_finished = is_finished
         self._publish_clock = publish_clock
@@ -111,10 +115,10 @@ class StepCommitter:
         self.published_k = k
 
     def realtime_tick(self, step_s: float) -> None:
-        """In a real-time run: the next clock once its step is due by the wall clock and the previous
-        one is committed."""
+        """In a real-time run: the next clock once its step is due by the wall clock (at ``rate`` times
+        real time) and the previous one is committed."""
         k = self.published_k + 1
-        if self.committed >= k and self._now() - self.wall_start >= k * step_s:
+        if self.committed >= k and self._now() - self.wall_start >= k * step_s / self.rate:
             self.advance_clock(k)
 
     # -- receiving ----------------------------------------------------------------------
@@ -176,7 +180,7 @@ class StepCommitter:
             self.next_commit_ns = stamp + self.dt_ns
             self.last_progress = now
             for v, data in slot.phases.items():
-                if self._is_finished(data):
+                if not self.live and self._is_finished(data):
                     self._vehicle_finished(v, stamp)
             if not self.active:
                 return ("finished", 0, f"mission finished after {self.committed - 1} steps")

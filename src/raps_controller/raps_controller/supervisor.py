@@ -12,9 +12,10 @@ and publishes DriveCommand, PowerFlow and MissionPhase stamped t_k. The paramete
 
 Given a TaskCommand (live mode: the fleet's task server), it follows that instead of the mission
 (:mod:`raps_controller.task_follower`: drive to a chainage either way, work, charge, hold), under the
-same power-management rules. Two values of a task have no message field yet and are read from the
-state: :meth:`EnergySupervisor.charger_power_w` (the DC power asked of the charger) and
-:meth:`EnergySupervisor.drive_direction` (forward or reverse: the sense of the torque request).
+same power-management rules. What a task adds to the outputs: ``PowerFlow.charger_power_w`` (the DC
+power asked of the charger, a bus source like the genset) and ``DriveCommand.direction`` (the gear,
+forward or reverse); without a task they are 0 W and forward. The same values from the state:
+:meth:`EnergySupervisor.charger_power_w` and :meth:`EnergySupervisor.drive_direction`.
 
 Standing (equipment, work stop, end of a traction leg once the reference is 0, traction withheld,
 mission done): the request is a holding brake torque ``-hold_torque_nm``, which the drive hands to
@@ -254,20 +255,20 @@ class EnergySupervisor:
         new_state = SupervisorState(state.phase_index, state.elapsed_s, integral, latched, genset_on, since,
                                     state.leg_start_s, state.leg_profile, state.start_m, state.target_m,
                                     state.deadline_s, withheld, 0.0, state.aborted, chopper_state, follow)
-        command = signals.DriveCommand(torque, regen_limit)
+        command = signals.DriveCommand(torque, regen_limit, -1 if reverse else 1)
         flow = signals.PowerFlow(aux, equipment, genset_w, fuel, efficiency, genset_on, regen,
-                                 p.chopper_enabled, v_ref, error, soc)
+                                 p.chopper_enabled, v_ref, error, soc, follow.charger_power_w)
         return new_state, (command, flow, self.tasks.phase_signal(task, follow, odometry.gradient_permille))
 
-    # -- what the task interface adds to the outputs (no message field carries them yet) ------------
+    # -- what the task interface adds to the outputs, read from the state -----------------------------
 
     @staticmethod
     def charger_power_w(state: SupervisorState) -> float:
         """DC power the supervisor asks of the charger it stands at [W] (0 unless charging): a bus source
-        like the genset's ``PowerFlow.genset_power_w``."""
+        like the genset's; its output carries it as ``PowerFlow.charger_power_w``."""
         return state.task.charger_power_w if state.task is not None else 0.0
 
     @staticmethod
     def drive_direction(state: SupervisorState) -> int:
-        """+1 forward, -1 reverse: the sense of DriveCommand.torque_request_nm (task_follower.py)."""
+        """+1 forward, -1 reverse: its output's ``DriveCommand.direction`` (task_follower.py)."""
         return -1 if state.task is not None and state.task.gear < 0.0 else 1

@@ -1,10 +1,9 @@
 """The supervisor following TaskCommands: drive to a chainage either way, hold, work, charge, cancel.
 
 Closed loop with the real traction drive and vehicle dynamics, stepped in Jacobi lockstep as the
-engine does, against a fixed PackState. Driving backwards is checked in mirrored coordinates (chainage
-and speed negated, gradient negated): the physics is mirror-symmetric and the supervisor's reverse
-requests are the mirror images of forward ones, so the forward-only plant models stand for a vehicle
-in reverse (task_follower.py; the plant models themselves have no reverse gear yet).
+engine does, against a fixed PackState (charging: against the real battery). Backwards the supervisor
+commands reverse gear (DriveCommand.direction -1), which the drive passes on to the vehicle
+(DriveState.direction).
 """
 import dataclasses
 import inspect
@@ -45,35 +44,28 @@ def drive_to(target_m, speed_mps=2.5, task_id="t1"):
     return TaskCommand(TaskCommand.MODE_DRIVE, task_id, 0, target_m, 1, speed_mps)
 
 
-def run(tasks, *, gradient=0.0, start_m=0.0, mirrored=False, vehicle=VehicleParams(), pk=None):
+def run(tasks, *, gradient=0.0, start_m=0.0, vehicle=VehicleParams(), pk=None, drive_states=None):
     """Step supervisor, drive and vehicle ``len(tasks)`` times; per step (position, speed, command, flow,
-    supervisor state) in the vehicle's frame. ``mirrored``: the plant runs the mirror image."""
-    sign = -1.0 if mirrored else 1.0
+    supervisor state). ``drive_states``: a list that gets the drive's outputs."""
     sup = make()
     drv = TractionDrive(DriveParams())
-    veh = VehicleDynamics(vehicle, TrackParams(gradient_permille=sign * gradient))
+    veh = VehicleDynamics(vehicle, TrackParams(gradient_permille=gradient))
     pk = pack() if pk is None else pk
-    s_sup, s_drv, s_veh = sup.initial_state(), drv.initial_state(), VehicleState(position_m=sign * start_m)
+    s_sup, s_drv, s_veh = sup.initial_state(), drv.initial_state(), VehicleState(position_m=start_m)
     cmd, _, _ = sup.initial_output(s_sup)
-    gear = 1
     drive_state = drv.initial_output(s_drv)
     odom = veh.initial_output(s_veh)
     rows = []
     for task in tasks:
-        seen = signals.Odometry(sign * odom.position_m, sign * odom.speed_mps, gradient)
-        s_sup, (cmd_n, flow, _) = sup.step(s_sup, odometry=seen, pack=pk, dt_s=DT, task=task)
-        # The command acting on the plant: mirrored when the supervisor is in reverse. In the mirror a
-        # forward-gear request can only be a brake (a forward push would be a backward one).
-        if mirrored:
-            assert gear < 0 or cmd.torque_request_nm <= 0.0, "forward motoring cannot be mirrored"
-            torque = -cmd.torque_request_nm if gear < 0 else cmd.torque_request_nm
-            plant_cmd = signals.DriveCommand(torque, cmd.regen_power_limit_w)
-        else:
-            plant_cmd = cmd
-        s_drv, drive_n = drv.step(s_drv, drive_command=plant_cmd, odometry=odom, pack=pk, dt_s=DT)
+        s_sup, (cmd_n, flow, _) = sup.step(s_sup, odometry=odom, pack=pk, dt_s=DT, task=task)
+        assert cmd_n.direction == sup.drive_direction(s_sup)
+        assert flow.charger_power_w == sup.charger_power_w(s_sup)
+        s_drv, drive_n = drv.step(s_drv, drive_command=cmd, odometry=odom, pack=pk, dt_s=DT)
         s_veh, odom_n = veh.step(s_veh, drive_state=drive_state, dt_s=DT)
-        cmd, gear, drive_state, odom = cmd_n, sup.drive_direction(s_sup), drive_n, odom_n
-        rows.append((sign * odom.position_m, sign * odom.speed_mps, cmd, flow, s_sup))
+        cmd, drive_state, odom = cmd_n, drive_n, odom_n
+        if drive_states is not None:
+            drive_states.append(drive_state)
+        rows.append((odom.position_m, odom.speed_mps, cmd, flow, s_sup))
     return sup, rows
 
 
@@ -97,11 +89,15 @@ def test_drives_forward_to_the_chainage_and_stops_there_held(gradient):
 
 @pytest.mark.parametrize("gradient", [0.0, 35.0, -35.0])
 def test_drives_backwards_to_the_chainage_with_negative_reference_and_torque(gradient):
-    _, rows = run(steps(drive_to(20.0), 150.0), gradient=gradient, start_m=100.0, mirrored=True)
+    drive_states = []
+    _, rows = run(steps(drive_to(20.0), 150.0), gradient=gradient, start_m=100.0, drive_states=drive_states)
     position, speed, cmd, _, state = rows[-1]
     assert abs(position - 20.0) <= FLEET_ARRIVAL_M
     assert min(s for _, s, *_ in rows) == pytest.approx(-2.5, abs=0.1)
-    assert all(s <= 1e-9 for _, s, *_ in rows)                         # never forward
+    # Never forward: not a positive speed, not a step ahead.
+    assert all(s <= 0.0 for _, s, *_ in rows)
+    positions = [100.0] + [p for p, *_ in rows]
+    assert all(b <= a for a, b in zip(positions, positions[1:]))
     refs = [flow.speed_reference_mps for *_, flow, _ in rows]
     assert min(refs) == pytest.approx(-2.5) and max(refs) == 0.0
     # Accelerating backwards the request is negative, but downhill backwards (+35 permille) gravity
@@ -109,14 +105,34 @@ def test_drives_backwards_to_the_chainage_with_negative_reference_and_torque(gra
     # with a positive brake.
     assert (rows[50][2].torque_request_nm < 0.0) == (gradient <= 0.0)
     assert state.task.gear == -1.0 and cmd.torque_request_nm == make().params.hold_torque_nm
+    assert cmd.direction == -1
     assert all(abs(s) < 1e-6 for _, s, *_ in rows[-200:])
+    # The drive is in reverse from the first leg command on and passes the gear to the vehicle.
+    assert drive_states[0].direction == 1 and all(d.direction == -1 for d in drive_states[2:])
+    if gradient <= 0.0:
+        assert drive_states[50].tractive_force_n < 0.0                 # pushing backwards
 
 
 def test_brakes_backwards_with_regeneration():
     # Braking while moving backwards: a positive request, regeneration allowed, within the limit.
-    _, rows = run(steps(drive_to(20.0), 80.0), start_m=100.0, mirrored=True)
+    drive_states = []
+    _, rows = run(steps(drive_to(20.0), 80.0), start_m=100.0, drive_states=drive_states)
     braking = [(s, cmd, flow) for _, s, cmd, flow, _ in rows if cmd.torque_request_nm > 0.0 and s < -0.5]
     assert braking and all(flow.regen_enabled and cmd.regen_power_limit_w > 0.0 for _, cmd, flow in braking)
+    assert min(d.dc_power_w for d in drive_states) < -5e3              # returned to the bus
+
+
+@pytest.mark.parametrize("gradient", [0.0, 35.0])
+def test_backwards_then_forward_changes_gear_at_standstill(gradient):
+    tasks = steps(drive_to(20.0), 80.0) + steps(drive_to(60.0, task_id="t2"), 60.0)
+    drive_states = []
+    _, rows = run(tasks, gradient=gradient, start_m=100.0, drive_states=drive_states)
+    assert abs(rows[799][0] - 20.0) <= FLEET_ARRIVAL_M and abs(rows[-1][0] - 60.0) <= FLEET_ARRIVAL_M
+    assert rows[-1][4].task.gear == 1.0 and rows[-1][2].direction == 1
+    # The gear changes only while the vehicle stands.
+    for k in range(1, len(drive_states)):
+        if drive_states[k].direction != drive_states[k - 1].direction:
+            assert abs(rows[k - 1][1]) < 1e-6, k
 
 
 @pytest.mark.parametrize("mode", [TaskCommand.MODE_HOLD, TaskCommand.MODE_IDLE])
@@ -168,6 +184,38 @@ def test_charge_request_appears(charge_limit, expected):
     assert sup.charger_power_w(moving) == 0.0
     idle, _ = sup.step(sup.initial_state(), odometry=signals.Odometry(), pack=pack(), dt_s=DT)
     assert sup.charger_power_w(idle) == 0.0 and idle.task is None
+
+
+@pytest.mark.parametrize("voltage_limit_v, limited", [(728.0, False), (691.0, True)])
+def test_charging_closed_loop_charges_the_real_pack_within_its_limit(voltage_limit_v, limited):
+    """CHARGE with the real battery: PowerFlow.charger_power_w feeds the bus, the pack takes the rest; near
+    its charge voltage ceiling (about 5 kW of charge at SOC 0.5 with a 691 V ceiling) the charger is held to it."""
+    from raps_bms.battery_pack import BatteryParams
+    from raps_bms.bms import Bms, BmsParams
+    sup = make()
+    bms = Bms(BatteryParams(initial_soc=0.5), BmsParams(charge_voltage_limit_v=voltage_limit_v))
+    s_sup, s_bms = sup.initial_state(), bms.initial_state()
+    pk = bms.initial_output(s_bms)
+    _, flow, _ = sup.initial_output(s_sup)
+    charge = TaskCommand(TaskCommand.MODE_CHARGE, "c", 0, 0.0, 0, 0.0, 0.0, "depot", 20.2e3)
+    idle = signals.DriveState()
+    flows, packs = [], []
+    for _ in range(600):
+        s_sup, (_, flow_n, _) = sup.step(s_sup, odometry=signals.Odometry(), pack=pk, dt_s=DT, task=charge)
+        s_bms, pk = bms.step(s_bms, drive_state=idle, power_flow=flow, dt_s=DT)
+        flow = flow_n
+        flows.append(flow)
+        packs.append(pk)
+    assert flows[-1].charger_power_w == pytest.approx(min(20.2e3, packs[-2].charge_power_limit_w + 1000.0))
+    assert (flows[-1].charger_power_w < 20.2e3) == limited
+    assert packs[-1].soc > packs[0].soc
+    # The pack at k serves the bus demand of k-1: loads minus the charger. The charger follows the limit
+    # the pack published a step before the pack applies its own; while that limit falls (near the
+    # voltage ceiling) the difference, under 0.5 %, is left for the chopper.
+    for k in range(1, len(packs)):
+        assert packs[k].bus_demand_w == pytest.approx(1000.0 - flows[k - 1].charger_power_w)
+        assert packs[k].rejected_power_w <= (5e-3 if limited else 1e-9) * flows[k - 1].charger_power_w
+        assert packs[k].unserved_power_w == 0.0
 
 
 def test_a_running_genset_covers_only_what_the_charger_leaves():

@@ -39,6 +39,9 @@ MIN_POSITIVE = 1e-12
 # PI tuned at 0.1 s, goes unstable; measured, docs/PERFORMANCE.md "Step size"). Below 1 ms a 2-hour
 # mission takes more than 7 million steps.
 STEP_S_RANGE = (0.001, 0.25)
+# The seed-000 service vehicles' backward-looking models have no speed loop; their step is the drive
+# cycle's 1 s sampling (EPA UDDS), and the battery node they share with the APLA100-E takes it too.
+BACKWARD_STEP_S_RANGE = (0.001, 1.0)
 STEP_PARAMETER = "sim.step_s"
 
 

@@ -28,15 +28,21 @@ NAN = math.nan
 
 @dataclass
 class DriveCommand:
-    """Energy supervisor → traction drive (raps_msgs/DriveCommand)."""
+    """Energy supervisor → traction drive (raps_msgs/DriveCommand).
+
+    ``direction`` is the gear, +1 forward, -1 reverse; the torque is signed + forward in either gear.
+    """
 
     torque_request_nm: float = 0.0
     regen_power_limit_w: float = 0.0
+    direction: int = 1
 
     # Written out (not generated) so that mypyc compiles it: see the module docstring.
-    def __init__(self, torque_request_nm: float = 0.0, regen_power_limit_w: float = 0.0) -> None:
+    def __init__(self, torque_request_nm: float = 0.0, regen_power_limit_w: float = 0.0,
+                 direction: int = 1) -> None:
         self.torque_request_nm = torque_request_nm
         self.regen_power_limit_w = regen_power_limit_w
+        self.direction = direction
 
 
 class _DriveModes:
@@ -67,13 +73,14 @@ class DriveState(_DriveModes):
     inverter_loss_w: float = 0.0
     gearbox_loss_w: float = 0.0
     efficiency: float = NAN
+    direction: int = 1                    # the gear tractive_force_n was commanded in (DriveCommand)
 
     # Written out (not generated) so that mypyc compiles it: see the module docstring.
     def __init__(self, mode: int = 0, torque_nm: float = 0.0, torque_limit_nm: float = 0.0,
                  motor_speed_radps: float = 0.0, tractive_force_n: float = 0.0,
                  friction_brake_force_n: float = 0.0, shaft_power_w: float = 0.0,
                  dc_power_w: float = 0.0, motor_loss_w: float = 0.0, inverter_loss_w: float = 0.0,
-                 gearbox_loss_w: float = 0.0, efficiency: float = NAN) -> None:
+                 gearbox_loss_w: float = 0.0, efficiency: float = NAN, direction: int = 1) -> None:
         self.mode = mode
         self.torque_nm = torque_nm
         self.torque_limit_nm = torque_limit_nm
@@ -86,6 +93,7 @@ class DriveState(_DriveModes):
         self.inverter_loss_w = inverter_loss_w
         self.gearbox_loss_w = gearbox_loss_w
         self.efficiency = efficiency
+        self.direction = direction
 
 
 @dataclass
@@ -189,7 +197,7 @@ class ChopperState:
 
 @dataclass
 class PowerFlow:
-    """Energy supervisor → battery, chopper (raps_msgs/PowerFlow)."""
+    """Energy supervisor → battery, chopper (raps_msgs/PowerFlow). Bus sources: the genset and a charger."""
 
     aux_power_w: float = 0.0
     equipment_power_w: float = 0.0
@@ -202,13 +210,14 @@ class PowerFlow:
     speed_reference_mps: float = 0.0
     speed_error_mps: float = 0.0
     soc_used: float = 0.0
+    charger_power_w: float = 0.0
 
     # Written out (not generated) so that mypyc compiles it: see the module docstring.
     def __init__(self, aux_power_w: float = 0.0, equipment_power_w: float = 0.0, genset_power_w: float = 0.0,
                  genset_fuel_rate_kgps: float = 0.0, genset_efficiency: float = NAN,
                  genset_on: bool = False, regen_enabled: bool = False, chopper_enabled: bool = True,
                  speed_reference_mps: float = 0.0, speed_error_mps: float = 0.0,
-                 soc_used: float = 0.0) -> None:
+                 soc_used: float = 0.0, charger_power_w: float = 0.0) -> None:
         self.aux_power_w = aux_power_w
         self.equipment_power_w = equipment_power_w
         self.genset_power_w = genset_power_w
@@ -220,6 +229,7 @@ class PowerFlow:
         self.speed_reference_mps = speed_reference_mps
         self.speed_error_mps = speed_error_mps
         self.soc_used = soc_used
+        self.charger_power_w = charger_power_w
 
 
 class _PhaseKinds:
@@ -309,6 +319,8 @@ def bus_demand_w(drive: DriveState, flow: PowerFlow) -> float:
     """Net power the DC bus asks of the pack [W], + discharge (no DC/DC: the pack is the bus).
 
     The battery and the chopper both split the same demand with it, from the same inputs, so the
-    power the pack rejects is exactly the power the chopper is asked to dissipate.
+    power the pack rejects is exactly the power the chopper is asked to dissipate. The genset and a
+    charger are bus sources.
     """
-    return drive.dc_power_w + flow.aux_power_w + flow.equipment_power_w - flow.genset_power_w
+    return (drive.dc_power_w + flow.aux_power_w + flow.equipment_power_w - flow.genset_power_w
+            - flow.charger_power_w)

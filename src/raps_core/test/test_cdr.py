@@ -23,6 +23,10 @@ CASES = [
     (raps_msgs.PackState, signals.PackState(voltage_v=650.25, current_a=-12.0, soc=0.9, soc_estimated=0.85)),
     (raps_msgs.ChopperState, signals.ChopperState(enabled=True, active=True, power_w=2500.0)),
     (raps_msgs.PowerFlow, signals.PowerFlow(aux_power_w=1900.0, genset_on=True, chopper_enabled=False)),
+    # The task interface's fields: the gear (int8, reverse), a charger feeding the bus.
+    (raps_msgs.DriveCommand, signals.DriveCommand(torque_request_nm=-150.0, regen_power_limit_w=2e4, direction=-1)),
+    (raps_msgs.DriveState, signals.DriveState(mode=1, torque_nm=-200.0, tractive_force_n=-8e3, direction=-1)),
+    (raps_msgs.PowerFlow, signals.PowerFlow(aux_power_w=1000.0, genset_power_w=2e3, charger_power_w=20.2e3)),
     (raps_msgs.MissionPhase, signals.MissionPhase(mission="wörk", index=3, count=71, kind=2, name="deploy",
                                                   elapsed_s=1.5, duration_s=40.0, finished=True)),
 ]
@@ -45,6 +49,20 @@ def test_codec_matches_rclpy_serialization(msg_cls, signal):
     assert repr(msg_objects.from_msg(deserialize(ours, msg_cls), type(signal))) == repr(signal)
     assert repr(codec.decode(theirs)) == repr(signal)
     assert cdr.cdr_stamp_ns(ours) == cdr.cdr_stamp_ns(theirs) == STAMP_NS
+
+
+def test_new_fields_are_last_and_default_to_forward_and_no_charger():
+    """Appended last, so every layout before them is unchanged; a message object made without them
+    (a tool, a test) means what a signal made without them means."""
+    assert list(raps_msgs.PowerFlow.get_fields_and_field_types())[-1] == "charger_power_w"
+    assert raps_msgs.PowerFlow.get_fields_and_field_types()["charger_power_w"] == "double"
+    for cls in (raps_msgs.DriveCommand, raps_msgs.DriveState):
+        assert list(cls.get_fields_and_field_types())[-1] == "direction"
+        assert cls.get_fields_and_field_types()["direction"] == "int8"
+        assert cls().direction == 1
+    assert raps_msgs.PowerFlow().charger_power_w == 0.0
+    assert msg_objects.from_msg(raps_msgs.DriveCommand(), signals.DriveCommand).direction == signals.DriveCommand().direction
+    assert msg_objects.from_msg(raps_msgs.DriveState(), signals.DriveState).direction == signals.DriveState().direction
 
 
 def test_codec_decodes_a_non_empty_frame_id():

@@ -6,8 +6,9 @@
 2. otherwise the next work order: drive to its chainage, work there for its duration with its
    equipment load;
 
-and a work order a vehicle refuses (the task server's energy check) goes back to the front of the
-list while that vehicle is sent to charge. :class:`FleetManagerNode` runs it over ROS 2: one
+and a work order a vehicle refuses for energy (the task server's energy check) goes back to the front
+of the list while that vehicle is sent to charge; one it refuses for another reason (a leg it cannot
+drive, say) goes back too, but that vehicle is not offered it again. :class:`FleetManagerNode` runs it over ROS 2: one
 ``raps_msgs/action/Task`` client per vehicle (``/<vehicle>/task``) and the vehicle's SOC from
 ``/<vehicle>/battery/pack`` (the BMS estimate), until every order is done.
 
@@ -21,6 +22,9 @@ from dataclasses import dataclass, field
 from typing import Sequence
 
 from raps_fleet.tasks import OUTCOME_COMPLETED, OUTCOME_REFUSED, Task, TaskResult, TaskStep
+
+# The words of the task plan's energy refusal (raps_fleet.tasks.plan_task): charging cures it.
+ENERGY_REFUSAL = "not enough energy"
 
 
 @dataclass(frozen=True)
@@ -43,6 +47,7 @@ class _Vehicle:
     order: WorkOrder | None = None       # the work order of that task
     must_charge: bool = False
     stranded: bool = False               # even a charge was refused: left alone
+    cannot: set[str] = field(default_factory=set)   # orders it refused for a reason charging does not cure
 
 
 @dataclass(frozen=True)
@@ -83,7 +88,8 @@ class Dispatcher:
     def finished(self) -> bool:
         """Every order done (or no vehicle left that could do one), and nothing running."""
         able = [v for v in self._state.values() if not v.stranded]
-        return (not self._pending or not able) and not any(v.busy for v in self._state.values())
+        doable = any(o.name not in v.cannot for o in self._pending for v in able)
+        return not doable and not any(v.busy for v in self._state.values())
 
     def next_task(self, vehicle: str) -> Task | None:
         """The task for an idle vehicle whose SOC is known, or None (busy, SOC unknown, nothing to do)."""
@@ -98,10 +104,11 @@ class Dispatcher:
             v.busy, v.order, v.must_charge = task.task_id, None, False
             self.log.append(Event(vehicle, task.task_id, "charge", soc=v.soc))
             return task
-        if not self._pending:
+        order = next((o for o in self._pending if o.name not in v.cannot), None)
+        if order is None:
             return None
         self._count += 1
-        order = self._pending.popleft()
+        self._pending.remove(order)
         task = order.task(f"{vehicle}-{order.name}")
         v.busy, v.order = task.task_id, order
         self.log.append(Event(vehicle, task.task_id, f"work {order.name}", soc=v.soc))
@@ -117,7 +124,10 @@ class Dispatcher:
                 self.completed.append(v.order.name)
             else:
                 self._pending.appendleft(v.order)               # someone (or this one, charged) does it later
-                v.must_charge = result.outcome == OUTCOME_REFUSED
+                if result.outcome == OUTCOME_REFUSED and ENERGY_REFUSAL not in result.reason:
+                    v.cannot.add(v.order.name)
+                else:
+                    v.must_charge = result.outcome == OUTCOME_REFUSED
         elif result.outcome == OUTCOME_REFUSED:
             v.stranded = True                                   # cannot even reach a charger
         v.busy, v.order = "", None

@@ -3,7 +3,8 @@
 Names are relative, so a namespace moves them with the vehicle (``/v2/task``, ``/v2/odom``, ...):
 
 - action ``task`` (raps_msgs/action/Task). Every goal is accepted, then submitted to the task manager:
-  refused → aborted with OUTCOME_REFUSED and the reason; queued → feedback PHASE_QUEUED until it runs;
+  refused → aborted with OUTCOME_REFUSED and the reason (also when the vehicle did not come up, its
+  first odom and battery/pack, within ``startup_wait_s`` of wall time); queued → feedback PHASE_QUEUED until it runs;
   a cancel request cancels it (the vehicle holds) → canceled with OUTCOME_CANCELLED; done →
   succeeded (COMPLETED) or aborted (FAILED), the result carrying the task's KPIs.
 - subscribes ``odom`` (nav_msgs/Odometry: pose.x chainage, twist.x speed) and ``battery/pack``
@@ -13,6 +14,8 @@ Names are relative, so a namespace moves them with the vehicle (``/v2/task``, ``
   so a supervisor that starts later still gets the command in force.
 - with ``vda5050.broker_url`` (``mqtt://HOST:PORT``) set, a VDA 5050 bridge for this vehicle
   (:mod:`raps_fleet.mqtt_bridge`), serial number ``vda5050.serial_number`` (default: the namespace).
+- with ``task_list`` (a YAML file, :mod:`raps_fleet.task_list`) set, those tasks are submitted in
+  order when the first observation comes, as if sent through the action; their results are logged.
 
 Parameters: the vehicle configuration's sections the forecast needs (vehicle, track, drive, battery,
 bms, loads, supervisor) and the fleet sections track_map, chargers, tasks (``config/fleet.yaml``).
@@ -42,6 +45,7 @@ from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 from raps_fleet import forecast, vda5050
 from raps_fleet.chargers import ChargerSet
 from raps_fleet.interface import ManagedVehicle
+from raps_fleet.task_list import load_task_list
 from raps_fleet.task_manager import TaskManager
 from raps_fleet.task_messages import command_to_msg, feedback_to_msg, result_to_msg, seconds, task_from_goal
 from raps_fleet.tasks import (OUTCOME_CANCELLED, OUTCOME_COMPLETED, OUTCOME_REFUSED, Observation, TaskParams,
@@ -68,10 +72,18 @@ class TaskServerNode(Node):
         self.manager = TaskManager(forecast.EnergyForecaster(model), self._chargers(parameters.given),
                                    TrackMap(built["track_map"]), built["tasks"])
         self.feedback_period_s = self._declare("feedback_period_s", 0.5, "wall-clock period of action feedback [s]")
+        self.startup_wait_s = self._declare("startup_wait_s", 30.0, "wall-clock time a goal waits for the vehicle "
+                                                                     "to come up (its first odom and battery/pack) [s]")
         self._broker = self._declare("vda5050.broker_url", "", "mqtt://HOST:PORT of the VDA 5050 broker; '' = off")
         self._manufacturer = self._declare("vda5050.manufacturer", "RAPS", "VDA 5050 manufacturer (topic level)")
         default_serial = self.get_namespace().strip("/").replace("/", "_") or "apla100e"
         self._serial = self._declare("vda5050.serial_number", default_serial, "VDA 5050 serial number (topic level)")
+        task_list = self._declare("task_list", "", "YAML file of tasks queued at start (raps_fleet.task_list); '' = none")
+        try:
+            self._initial_tasks = load_task_list(task_list) if task_list else []
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
+        self._initial_ids: list[str] = []
         self.lock = threading.Lock()
         self._closing = False
         self.vehicle: ManagedVehicle | None = None
@@ -122,10 +134,13 @@ class TaskServerNode(Node):
         with self.lock:
             if self.vehicle is None:
                 self.vehicle = ManagedVehicle(self.manager, obs)
+                self._submit_initial_tasks()
                 command = self.vehicle.command
                 self._start_bridge()
             else:
                 command = self.vehicle.observe(obs)
+                if self._initial_ids:
+                    self._log_initial_results()
         message = command_to_msg(command, obs.time_s)
         last = self._last_command
         if last is None or (message.mode, message.task_id, message.step_index, message.direction,
@@ -133,6 +148,26 @@ class TaskServerNode(Node):
                                                     last.charger_id):
             self._last_command = message
             self.command_publisher.publish(message)
+
+    def _submit_initial_tasks(self) -> None:
+        assert self.vehicle is not None
+        for task in self._initial_tasks:
+            answer = self.vehicle.submit(task)
+            if answer.accepted:
+                self._initial_ids.append(answer.task_id)
+                self.get_logger().info(f"task list: {answer.task_id} queued ({len(task.steps)} step(s))")
+            else:
+                self.get_logger().warn(f"task list: {task.task_id or 'a task'} refused: {answer.reason}")
+        self._initial_tasks = []
+
+    def _log_initial_results(self) -> None:
+        assert self.vehicle is not None
+        for task_id in list(self._initial_ids):
+            result = self.vehicle.result(task_id)
+            if result is not None:
+                self._initial_ids.remove(task_id)
+                self.get_logger().info(
+                    f"task list: {task_id} {result.outcome_name}{': ' + result.reason if result.reason else ''}")
 
     def _start_bridge(self) -> None:
         if not self._broker or self.vehicle is None:
@@ -160,6 +195,11 @@ class TaskServerNode(Node):
         except ValueError as err:
             goal_handle.abort()
             return result_to_msg(TaskResult(goal_handle.request.task_id, OUTCOME_REFUSED, str(err)))
+        # A goal sent while the vehicle is not up yet (the graph starts after its start gate) waits
+        # for the first observation, up to startup_wait_s.
+        deadline = time.monotonic() + self.startup_wait_s
+        while self.vehicle is None and time.monotonic() < deadline and not self._closing and self.context.ok():
+            time.sleep(GOAL_POLL_S)
         with self.lock:
             if self.vehicle is None:
                 answer = None

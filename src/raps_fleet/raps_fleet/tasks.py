@@ -144,9 +144,13 @@ class TaskParams:
                                      "above the floor [-]; assumption: the forecast ignores regeneration and "
                                      "pack losses, which partly cancel")
     max_queued_tasks: int = param(8, lo=0, hi=1000, doc="tasks that may wait behind the running one [-]; assumption")
+    # False for a vehicle that cannot drive backwards: a step whose leg runs backwards is refused, saying so.
+    reverse: bool = True
 
     def __post_init__(self) -> None:
         validate(self, "tasks.")
+        if not isinstance(self.reverse, bool):
+            raise ValueError(f"tasks.reverse = {self.reverse!r} is not allowed: one of true, false")
         if self.default_speed_mps > self.max_speed_mps:
             raise ValueError(f"tasks.default_speed_mps = {self.default_speed_mps} exceeds "
                              f"tasks.max_speed_mps = {self.max_speed_mps}")
@@ -298,6 +302,11 @@ def plan_task(steps: tuple[TaskStep, ...] | list[TaskStep], *, start_m: float, s
             refuse(f"not enough energy {what}: needs {_kwh(since * margin)}, {_kwh(available)} available "
                    f"above the DOD floor (SOC {forecaster.soc_floor:.2f})")
 
+    def backwards(label: str, from_m: float, to_m: float) -> None:
+        if not params.reverse and to_m < from_m - params.arrival_tolerance_m:
+            refuse(f"{label}: the leg from {from_m:g} m to {to_m:g} m runs backwards, and this vehicle "
+                   "cannot reverse (tasks.reverse false)")
+
     for i, step in enumerate(steps):
         label = f"step {i + 1} ({step.name + ': ' if step.name else ''}{step.describe()})"
         speed = params.default_speed_mps if _defaulted(step.speed_mps) else step.speed_mps
@@ -309,6 +318,7 @@ def plan_task(steps: tuple[TaskStep, ...] | list[TaskStep], *, start_m: float, s
             if not track.contains(step.target_chainage_m):
                 refuse(f"{label}: {step.target_chainage_m:g} m is off the track "
                        f"[{track.start_m:g}, {track.end_m:g}] m")
+            backwards(label, x, step.target_chainage_m)
             leg = forecaster.drive(x, step.target_chainage_m, speed)
             x = step.target_chainage_m
             draw(leg.energy_j, f"for {label}")
@@ -328,6 +338,7 @@ def plan_task(steps: tuple[TaskStep, ...] | list[TaskStep], *, start_m: float, s
             if target_soc > soc_max:
                 refuse(f"{label}: target_soc = {target_soc:g} exceeds the BMS ceiling {soc_max:g}")
             charger_id = charger.charger_id
+            backwards(label, x, charger.chainage_m)
             leg = forecaster.drive(x, charger.chainage_m, speed)
             x = charger.chainage_m
             draw(leg.energy_j, f"to reach the charger at {charger.chainage_m:g} m")

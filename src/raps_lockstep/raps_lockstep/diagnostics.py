@@ -1,30 +1,97 @@
-"""The status a lockstep node publishes on ``diagnostics`` (1 Hz of sim time, scheduler.Step.diagnostics).
+"""The status a lockstep node publishes on the diagnostics topic (1 Hz of sim time, scheduler.Step.diagnostics).
 
-Deterministic values only (the step, the sim time, the step size and what the node adds), so two
-runs of the same mission record identical payloads.
+Each node has a :class:`Monitor`: it sees every step's outputs and inputs (:meth:`Monitor.observe`,
+for what happens between two reports, e.g. a limit hit for one step) and writes the status at each
+report (:meth:`Monitor.report`): a level (OK, WARN, ERROR), a message saying why, and key/values.
+They are published on the absolute :data:`TOPIC` (``/diagnostics``), where diagnostic aggregators
+listen, whatever the node's namespace; a recording-tap batch carries them under the graph's name
+``raps_core.graph.DIAGNOSTICS_TOPIC``.
+The node's status then carries the step, the sim time and the step size first, then the monitor's
+values. ``name`` and ``hardware_id`` are the node's fully qualified name (``/v1/battery``), so the
+statuses of several vehicles on one ``/diagnostics`` stay apart.
+
+Deterministic values only (sim time, model outputs, counters over steps), so two runs of the same
+mission record identical payloads. No rclpy here but the message classes.
 """
 from __future__ import annotations
 
-from typing import Sequence
+import math
+from typing import Any, Mapping, Sequence
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 
-from raps_core import msg_objects
+from raps_core import graph, msg_objects
 
 NS_PER_S = 1_000_000_000
-HARDWARE_ID = "apla100e"
+# Absolute: every vehicle's nodes report on one /diagnostics, told apart by name and hardware_id.
+TOPIC = "/" + graph.DIAGNOSTICS_TOPIC.lstrip("/")
+OK, WARN, ERROR = 0, 1, 2
+LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
 
-def step_status(name: str, t_ns: int, k: int, dt_s: float,
-                extra: Sequence[KeyValue] = ()) -> DiagnosticArray:
-    """The status of node ``name`` (fully qualified) publishing step ``k`` at sim time ``t_ns``."""
+def text(value: Any) -> str:
+    """A value as a KeyValue holds it: 6 significant digits, ``true``/``false``, ``nan``."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, float):
+        return "nan" if math.isnan(value) else f"{value:.6g}"
+    return str(value)
+
+
+class Status:
+    """A node's status being written: the worst level flagged, the reasons, the values in order."""
+
+    def __init__(self) -> None:
+        self.level = OK
+        self.reasons: list[tuple[int, str]] = []
+        self.values: list[tuple[str, str]] = []
+
+    def flag(self, level: int, reason: str) -> None:
+        """Raise the level to ``level`` (never lowers it), saying why."""
+        self.level = max(self.level, level)
+        self.reasons.append((level, reason))
+
+    def value(self, key: str, value: Any) -> None:
+        self.values.append((key, text(value)))
+
+    def message(self, ok_message: str) -> str:
+        """The reasons, worst first ("; "-joined), or ``ok_message`` when nothing was flagged."""
+        if not self.reasons:
+            return ok_message
+        return "; ".join(reason for _, reason in sorted(self.reasons, key=lambda r: -r[0]))
+
+
+class Monitor:
+    """What a node reports: by default OK, "stepping", no values of its own.
+
+    ``results`` is the tuple of the component's outputs of the step, ``inputs`` the step's inputs by
+    keyword (None at step 0), ``state`` the component's state after the step.
+    """
+
+    ok_message = "stepping"
+
+    def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
+        """Every step, before a report that falls on it."""
+
+    def report(self, status: Status, results: tuple, inputs: Mapping[str, Any] | None,
+               state: Any) -> None:
+        """Write the status of this report (and start counting anew)."""
+
+
+def step_status(name: str, t_ns: int, k: int, dt_s: float, level: int, message: str,
+                values: Sequence[tuple[str, str]] = ()) -> DiagnosticArray:
+    """The status of node ``name`` (fully qualified, also its hardware_id) at step ``k``, ``t_ns``."""
     array = DiagnosticArray()
     msg_objects.set_stamp(array.header, t_ns)
-    status = DiagnosticStatus(level=DiagnosticStatus.OK, name=name, message="stepping",
-                              hardware_id=HARDWARE_ID)
+    status = DiagnosticStatus(level=bytes([level]), name=name, message=message, hardware_id=name)
     status.values = [KeyValue(key="step", value=str(k)),
                      KeyValue(key="sim_time_s", value=f"{t_ns / NS_PER_S:.3f}"),
                      KeyValue(key="step_s", value=f"{dt_s:g}")]
-    status.values.extend(extra)
+    status.values.extend(KeyValue(key=key, value=value) for key, value in values)
     array.status = [status]
     return array
+
+
+def count_text(count: int, dt_s: float) -> str:
+    """``count`` steps as a duration, for a reason: "3 steps (0.3 s)"."""
+    return f"{count} step{'s' if count != 1 else ''} ({count * dt_s:g} s)"

@@ -11,7 +11,15 @@ Step topics travel as CDR bytes (raw publish and subscribe, :mod:`raps_core.cdr`
 profiles by the parameter ``sim.best_effort`` (:mod:`raps_lockstep.qos`). With best effort, a step
 output nobody subscribes to is not published at all (the recorder gets it through the tap). A leaf
 (``raps_core.graph.NODE[name].leaf``) with ``sim.batched_inputs`` takes its inputs from its peers'
-``record_tap`` batches instead of one subscription per input.
+``record_tap`` batches instead of one subscription per input. Run alone, a node steps on any
+``/clock`` publisher (best effort or reliable, volatile or transient local; ``sim.any_clock``, off
+under ``raps run``, whose nodes step on the orchestrator's clock only) and on inputs from publishers
+with the default QoS; it logs what it steps on at start-up and, while it waits, what it waits for
+(:mod:`raps_lockstep.waiting`).
+
+Its status (:mod:`raps_lockstep.diagnostics`) comes from the node's :class:`~raps_lockstep.diagnostics.Monitor`
+(:meth:`LockstepNode.make_monitor`). Several lockstep nodes can share one process and executor
+(:func:`spin` takes them all; :mod:`raps_lockstep.container`).
 
 A wrong parameter stops the node with exit status 2 before it spins (:func:`main`).
 """
@@ -23,7 +31,7 @@ from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
 import rclpy
-from diagnostic_msgs.msg import DiagnosticArray, KeyValue
+from diagnostic_msgs.msg import DiagnosticArray
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.subscription import Subscription
@@ -32,20 +40,24 @@ from raps_msgs.msg import RecordBatch
 from rosgraph_msgs.msg import Clock
 
 from raps_core import cdr, graph
+from raps_core.parameters import STEP_S_RANGE
 from raps_lockstep import diagnostics
 from raps_lockstep.links import LinkReports
 # The QoS names stay importable from here for the tools and tests that take them from the node module.
-from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_QOS, DIAGNOSTICS_QOS, LINKS_QOS,  # noqa: F401
-                               LINKS_TOPIC, STEP_QOS, TAP_STEPS)
+from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_ANY_QOS, CLOCK_QOS,  # noqa: F401
+                               DIAGNOSTICS_QOS, LINKS_QOS, LINKS_TOPIC, STEP_INPUT_QOS, STEP_QOS,
+                               TAP_STEPS, describe)
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 from raps_lockstep.scheduler import Action, Step, StepScheduler
 from raps_lockstep.tap import TapBuffer
+from raps_lockstep.waiting import WaitReports, startup_text
 
 NS_PER_S = cdr.NS_PER_S
 EXIT_BAD_PARAMETER = 2
 DIAGNOSTICS_TOPIC = graph.DIAGNOSTICS_TOPIC
 BEST_EFFORT_PARAMETER = "sim.best_effort"
 BATCHED_INPUTS_PARAMETER = "sim.batched_inputs"
+ANY_CLOCK_PARAMETER = "sim.any_clock"
 SPIN_TIMEOUT_S = 0.25
 
 
@@ -90,8 +102,11 @@ class LockstepNode(Node):
     """A node that steps one component in lockstep with ``/clock`` (see the module docstring).
 
     ``node_name`` is the node's name in ``raps_core.graph.NODES``. Subclasses pass their sections,
-    inputs and outputs and implement :meth:`make_component`.
+    inputs and outputs and implement :meth:`make_component`. ``STEP_S_RANGE``: the steps the node's
+    component gives right results at (a node of the backward-looking service vehicles widens it).
     """
+
+    STEP_S_RANGE: tuple[float, float] = STEP_S_RANGE
 
     def __init__(self, node_name: str, *, sections: Mapping[str, type],
                  inputs: Sequence[Input], outputs: Sequence[Output], **node_kwargs: Any) -> None:
@@ -105,14 +120,21 @@ class LockstepNode(Node):
             raise ParameterError(f"a parameter is given without a value (an empty list?): {err}") from None
         parameters = NodeParameters(self)
         self.params = parameters.sections(sections)
-        self.dt_s = parameters.step_s()
+        self.dt_s = parameters.step_s(self.STEP_S_RANGE)
         self.best_effort = parameters.flag(
             BEST_EFFORT_PARAMETER, "step topics BEST_EFFORT/VOLATILE (raps run) instead of "
                                    "RELIABLE/TRANSIENT_LOCAL")
         batched = parameters.flag(
             BATCHED_INPUTS_PARAMETER, "a leaf node takes its inputs from its peers' record_tap "
                                       "batches (raps run)") and graph.NODE[node_name].leaf
+        # Off under raps run, where only the orchestrator's clock may drive the graph (a foreign clock
+        # heard before the start gate opens would step the nodes behind its back); its default follows
+        # sim.best_effort, which a node run alone leaves false.
+        any_clock = parameters.flag(
+            ANY_CLOCK_PARAMETER, "step on any /clock publisher (best effort too), not only on a "
+                                 "RELIABLE/TRANSIENT_LOCAL one (raps run's)", default=not self.best_effort)
         step_qos = BEST_EFFORT_STEP_QOS if self.best_effort else STEP_QOS
+        input_qos = BEST_EFFORT_STEP_QOS if self.best_effort else STEP_INPUT_QOS
         self.dt_ns = int(round(self.dt_s * NS_PER_S))
         try:
             self.component = self.make_component(self.params)
@@ -120,6 +142,15 @@ class LockstepNode(Node):
             # Cross-parameter checks of the component (e.g. one limit below another).
             raise ParameterError(str(err)) from None
         self.state = self.component.initial_state()
+        try:
+            self.monitor = self.make_monitor(self.params)
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
+        # Most monitors look at reports only: no call per step for them.
+        self._observe = (None if type(self.monitor).observe is diagnostics.Monitor.observe
+                         else self.monitor.observe)
+        self._name = self.get_fully_qualified_name()
+        self._held: dict[str, Any] = {}
         self._step_inputs = tuple(inputs)
         self._step_outputs = tuple(outputs)
         self._scheduler = StepScheduler(self.dt_ns, self._step_inputs, stamp_of=cdr.cdr_stamp_ns,
@@ -127,29 +158,64 @@ class LockstepNode(Node):
         self._tap = TapBuffer()
         self._step_pubs = tuple(self.create_publisher(out.msg_type, out.topic, step_qos)
                                 for out in self._step_outputs)
-        self._diagnostics_pub = self.create_publisher(DiagnosticArray, DIAGNOSTICS_TOPIC,
+        self._diagnostics_pub = self.create_publisher(DiagnosticArray, diagnostics.TOPIC,
                                                       DIAGNOSTICS_QOS)
         self._tap_pub = self.create_publisher(RecordBatch, graph.RECORD_TAP_TOPIC, step_qos)
         self._step_subs: tuple[Subscription, ...]
         if batched:
             self._step_subs = (self.create_subscription(
-                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, step_qos, raw=True),)
+                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, input_qos, raw=True),)
         else:
             self._step_subs = tuple(
                 self.create_subscription(inp.msg_type, inp.topic,
-                                         functools.partial(self._on_input, index), step_qos, raw=True)
+                                         functools.partial(self._on_input, index), input_qos, raw=True)
                 for index, inp in enumerate(self._step_inputs))
-        self.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, CLOCK_QOS)
+        clock_qos = (CLOCK_QOS, CLOCK_ANY_QOS) if any_clock else (CLOCK_QOS,)
+        clock_subs = [self.create_subscription(Clock, graph.CLOCK_TOPIC, self._on_clock, qos)
+                      for qos in clock_qos]
         self._links: LinkReports | None = LinkReports(self, self._step_pubs + (self._tap_pub,),
                                                       self._step_subs)
+        self._report_startup(clock_subs[0].topic_name, clock_qos, input_qos, batched)
+
+    def _report_startup(self, clock_topic: str, clock_qos: Sequence[Any], input_qos: Any,
+                        batched: bool) -> None:
+        """Log what the node steps on, and from now on, every few seconds while it waits, for what."""
+        qos = describe(input_qos)
+        topics = {inp.keyword: f"{self.resolve_topic_name(inp.topic)} "
+                               f"({_type_name(inp.msg_type)}, {qos})" for inp in self._step_inputs}
+        batches = f"{self.resolve_topic_name(graph.RECORD_TAP_TOPIC)} ({qos})" if batched else None
+        self.get_logger().info(startup_text(
+            clock_topic, [describe(qos) for qos in clock_qos],
+            [topics[inp.keyword] for inp in self._step_inputs], batches))
+        self._waits = WaitReports(self, self._scheduler, clock_topic, topics)
+
+    @property
+    def frame_prefix(self) -> str:
+        """The prefix of this node's frame ids: its namespace without the leading slash ("v1/"), so that
+        each vehicle's frames are its own (REP-105, several robots); "" in the root namespace."""
+        namespace = self.get_namespace().strip("/")
+        return f"{namespace}/" if namespace else ""
 
     def make_component(self, params: Mapping[str, Any]) -> Any:
         """Build the component from the validated parameter dataclasses, keyed by section."""
         raise NotImplementedError
 
-    def diagnostic_values(self) -> list[KeyValue]:
-        """Extra key/values a node adds to its status (deterministic); none by default."""
-        return []
+    def make_monitor(self, params: Mapping[str, Any]) -> diagnostics.Monitor:
+        """What the node says in its status; OK "stepping" by default (:mod:`raps_lockstep.diagnostics`)."""
+        return diagnostics.Monitor()
+
+    def hold_latest(self, keyword: str, msg_type: type, topic: str, qos: Any,
+                    convert: Callable[[Any], Any], initial: Any) -> None:
+        """An input that is not a step topic (live mode: the task server's ``task/command``): the latest
+        message on ``topic``, converted, goes to every step as ``keyword`` (``initial`` until one came).
+        It is not stamped, so what a step gets depends on when it arrived: a run with held inputs is
+        not reproducible message for message (the recorder records the held topic itself)."""
+        self._held[keyword] = initial
+
+        def on_message(msg: Any) -> None:
+            self._held[keyword] = convert(msg)
+
+        self.create_subscription(msg_type, topic, on_message, qos)
 
     # --- what the scheduler is fed ------------------------------------------------------------
 
@@ -189,14 +255,20 @@ class LockstepNode(Node):
         if step.inputs is None:
             result = self.component.initial_output(self.state)
         else:
-            self.state, result = self.component.step(self.state, dt_s=self.dt_s, **step.inputs)
+            inputs = {**step.inputs, **self._held} if self._held else step.inputs
+            self.state, result = self.component.step(self.state, dt_s=self.dt_s, **inputs)
         tap = self._tap
+        results = result if isinstance(result, tuple) else (result,)
+        if self._observe is not None:
+            self._observe(results, step.inputs)
         if step.diagnostics:
+            status = diagnostics.Status()
+            self.monitor.report(status, results, step.inputs, self.state)
             data = cdr.encode_diagnostic_array(diagnostics.step_status(
-                self.get_fully_qualified_name(), t_ns, step.k, self.dt_s, self.diagnostic_values()))
+                self._name, t_ns, step.k, self.dt_s, status.level,
+                status.message(self.monitor.ok_message), status.values))
             self._diagnostics_pub.publish(data)
             tap.keep(DIAGNOSTICS_TOPIC, data)
-        results = result if isinstance(result, tuple) else (result,)
         lazy = self.best_effort
         for out, pub in zip(self._step_outputs, self._step_pubs):
             data = out.encode(results[out.pick], t_ns)
@@ -207,18 +279,20 @@ class LockstepNode(Node):
 
 # --- process entry --------------------------------------------------------------------------
 
-def spin(node: Node, *, stop_with_parent: bool = True) -> int:
-    """Spin ``node`` on an EventsExecutor until shutdown (SIGINT/SIGTERM) or the parent's death.
+def spin(*nodes: Node, stop_with_parent: bool = True) -> int:
+    """Spin ``nodes`` on one EventsExecutor until shutdown (SIGINT/SIGTERM) or the parent's death.
 
     Always with a timeout: in this rclpy build ``EventsExecutor.spin()`` (and
     ``spin_until_future_complete`` without timeout) busy-waits at 100 % CPU and never returns on
     SIGINT or SIGTERM; with a timeout it sleeps and rclpy's signal handler ends it. The loop also
-    ends an orphan whose parent (the orchestrator) died without stopping it.
+    ends an orphan whose parent (the orchestrator) died without stopping it: a node started from a
+    shell stops when that shell exits (``stop_with_parent=False`` keeps it).
     """
     from rclpy.experimental import EventsExecutor
     parent = os.getppid()
     executor = EventsExecutor()
-    executor.add_node(node)
+    for node in nodes:
+        executor.add_node(node)
     status = 0
     # Never completed: each call handles every event for SPIN_TIMEOUT_S, then returns so the loop
     # can look at the parent (cheaper than one spin_once round trip per event).
@@ -227,7 +301,7 @@ def spin(node: Node, *, stop_with_parent: bool = True) -> int:
         while rclpy.ok():
             executor.spin_until_future_complete(forever, timeout_sec=SPIN_TIMEOUT_S)
             if stop_with_parent and os.getppid() != parent:
-                node.get_logger().error("parent process died: stopping")
+                nodes[0].get_logger().error("parent process died: stopping")
                 status = 1
                 break
     except (KeyboardInterrupt, ExternalShutdownException):
@@ -251,3 +325,8 @@ def main(node_factory: Callable[[], Node], args: Sequence[str] | None = None) ->
     finally:
         node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _type_name(msg_type: type) -> str:
+    """``pkg/msg/Type`` of a generated message class."""
+    return f"{msg_type.__module__.split('.')[0]}/msg/{msg_type.__name__}"

@@ -1,10 +1,22 @@
 """QoS profiles and the protocol constants of the lockstep graph (docs/DESIGN.md, "Graph step protocol").
 
-Step topics: RELIABLE + TRANSIENT_LOCAL (``STEP_QOS``) for a node run alone and ``raps run
---realtime``/``--reliable``, which any subscriber matches and a late one still gets the history;
+Step topics: published RELIABLE + TRANSIENT_LOCAL (``STEP_QOS``) by a node run alone and under ``raps
+run --realtime``/``--reliable``, which any subscriber matches and a late one still gets the history;
 BEST_EFFORT + VOLATILE (``BEST_EFFORT_STEP_QOS``) under ``raps run`` flat out, behind the start gate.
 Both keep the last 100 messages: the orchestrator's clock window plus one recording-tap batch must
 fit in that history (``raps_core.graph.MAX_WINDOW``).
+
+What a node subscribes with is chosen so that a ROS user's own publishers match too (a subscription
+matches a publisher whose reliability and durability are at least what it requests):
+
+- step inputs, reliable topics: RELIABLE + VOLATILE (``STEP_INPUT_QOS``), which matches the
+  publishers of the graph and a publisher with the default QoS (reliable, volatile, depth 10);
+- ``/clock``: two subscriptions, RELIABLE + TRANSIENT_LOCAL (``CLOCK_QOS``), which gets the
+  orchestrator's latched clock even if it matched after it was sent, and BEST_EFFORT + VOLATILE
+  (``CLOCK_ANY_QOS``), which matches every publisher, the usual best-effort clock of rclpy, Gazebo
+  and ``ros2 bag play`` among them. A value both deliver is taken once (the scheduler ignores a clock
+  that is not later than the last). Under ``raps run`` (``sim.any_clock`` false) the first only, so
+  that no other process's clock can step the graph.
 """
 from __future__ import annotations
 
@@ -16,11 +28,23 @@ STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPol
 BEST_EFFORT_STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
                                   history=HistoryPolicy.KEEP_LAST, depth=STEP_QOS.depth,
                                   durability=DurabilityPolicy.VOLATILE)
+STEP_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                            depth=STEP_QOS.depth, durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CLOCK_ANY_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
+                           depth=10, durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS_QOS = CLOCK_QOS
 LINKS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Start-gate reports: every node's matched peers per step link, latched until the first clock.
 LINKS_TOPIC = "lockstep/links"
 TAP_STEPS = graph.TAP_STEPS
+
+
+def describe(qos: QoSProfile) -> str:
+    """``qos`` as a start-up log names it, e.g. "reliable volatile depth 100"."""
+    reliability = "reliable" if qos.reliability == ReliabilityPolicy.RELIABLE else "best-effort"
+    durability = ("transient-local" if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL
+                  else "volatile")
+    return f"{reliability} {durability} depth {qos.depth}"

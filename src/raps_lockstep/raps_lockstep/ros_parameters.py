@@ -22,10 +22,9 @@ import rclpy
 from rcl_interfaces.msg import FloatingPointRange, ParameterDescriptor
 from rclpy.node import Node
 
-from raps_core.parameters import from_mapping, range_text
+from raps_core.parameters import STEP_S_RANGE, from_mapping, range_text
 
 STEP_PARAMETER = "sim.step_s"
-STEP_MAX_S = 60.0
 
 
 class ParameterError(Exception):
@@ -83,19 +82,21 @@ class NodeParameters:
             self._lock(f"{section}.{f.name}", f, getattr(built, f.name))
         return built
 
-    def step_s(self) -> float:
-        """``sim.step_s``, the simulation step [s], in (0, STEP_MAX_S]."""
+    def step_s(self, allowed: tuple[float, float] = STEP_S_RANGE) -> float:
+        """``sim.step_s``, the simulation step [s], in ``allowed`` (default the APLA100-E's
+        :data:`raps_core.parameters.STEP_S_RANGE`, where its speed loop converges), as ``raps run`` checks it."""
         value = self._node.declare_parameter(STEP_PARAMETER, None, ParameterDescriptor(
             description="simulation step dt [s]", dynamic_typing=True)).value
+        lo, hi = allowed
         if isinstance(value, bool) or not isinstance(value, (int, float)) \
-                or not (0.0 < value <= STEP_MAX_S) or math.isnan(value):
+                or math.isnan(value) or not (lo <= value <= hi):
             raise ParameterError(f"{STEP_PARAMETER} = {value!r} is outside the allowed range "
-                                 f"(0, {STEP_MAX_S:g}] (simulation step [s])")
+                                 f"[{lo:g}, {hi:g}] (simulation step [s])")
         return float(value)
 
-    def flag(self, name: str, description: str) -> bool:
-        """A read-only boolean run parameter set by the orchestrator (default false)."""
-        value = self._node.declare_parameter(name, False, ParameterDescriptor(
+    def flag(self, name: str, description: str, default: bool = False) -> bool:
+        """A read-only boolean run parameter set by the orchestrator."""
+        value = self._node.declare_parameter(name, default, ParameterDescriptor(
             description=description, dynamic_typing=True, read_only=True)).value
         if not isinstance(value, bool):
             raise ParameterError(f"{name} = {value!r} is not allowed: one of true, false")

@@ -6,13 +6,16 @@ and carries out the actions it returns, in order (docs/DESIGN.md, "Graph step pr
 - A clock value ``t`` allows every step stamped ``<= t``.
 - Step 0 (``t_0 = 0``) takes no input: the component's initial output.
 - Step ``k >= 1`` (``t_k = k·dt``) is taken once the clock allows it and the scheduler holds, for
-  every input, the message stamped ``t_{k-1}`` (``t_k`` for a same-step input). Messages are filed
+  every input, the message stamped ``t_{k-1}`` (``t_k`` for a same-step input); a node without inputs
+  (the service vehicle's cycle-driven vehicle) steps on the clock alone. Messages are filed
   by the step they feed, so neither arrival order nor the node's own clock changes what is computed.
   A message for step 0 or for a step already taken is dropped; a second message for the same step
   and input replaces the first.
 - Diagnostics are due at step 0 and then at the first step at or after each whole period.
 - A recording-tap batch is due after every ``tap_steps`` steps, and whenever the clock stops the node
   with steps not yet batched, so that a batch never waits for a clock that waits for it.
+- What the next step waits for (:meth:`StepScheduler.waiting_for`: the clock, or which inputs) is
+  what a node reports while it waits.
 - A leaf with batched inputs hands over its peers' tap batches whole (:meth:`StepScheduler.on_batch`):
   the messages of its input topics are filed as if they had arrived one by one, the rest ignored.
 """
@@ -57,6 +60,16 @@ class TapBatch(NamedTuple):
 
 
 Action = Union[Step, TapBatch]
+
+
+class Waiting(NamedTuple):
+    """What step ``k`` (stamped ``t_ns``) waits for: a clock value ``>= t_ns`` (``clock``), or the
+    inputs of ``inputs`` (their keywords)."""
+
+    k: int
+    t_ns: int
+    clock: bool
+    inputs: tuple[str, ...]
 
 
 class StepScheduler:
@@ -112,6 +125,18 @@ class StepScheduler:
                 keyword, decode, lag_ns = entry
                 self._hold(keyword, decode, lag_ns, message)
         return self._advance()
+
+    def waiting_for(self) -> Waiting:
+        """What step ``next_k`` waits for: the clock, or the keywords of the inputs not yet held
+        (in the order of ``inputs``); neither once it can be taken (it never waits then)."""
+        t_ns = self.next_k * self.dt_ns
+        if t_ns > self.horizon_ns:
+            return Waiting(self.next_k, t_ns, True, ())
+        if not self.next_k:
+            return Waiting(0, 0, False, ())
+        held = self._pending.get(t_ns, {})
+        return Waiting(self.next_k, t_ns, False,
+                       tuple(keyword for keyword, _, _ in self._filing if keyword not in held))
 
     def pending_steps(self) -> list[int]:
         """Stamps [ns] of the steps some but not all of whose inputs are held."""

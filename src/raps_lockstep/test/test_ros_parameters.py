@@ -9,7 +9,7 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 
-from raps_core.parameters import param, validate
+from raps_core.parameters import BACKWARD_STEP_S_RANGE, param, validate
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 
 
@@ -74,14 +74,21 @@ def test_a_wrong_section_parameter_names_itself(make_node, overrides, message):
 
 
 @pytest.mark.parametrize("value, message", [
-    (0.0, "sim.step_s = 0.0 is outside the allowed range (0, 60] (simulation step [s])"),
-    (True, "sim.step_s = True is outside the allowed range (0, 60]"),
+    (0.0, "sim.step_s = 0.0 is outside the allowed range [0.001, 0.25] (simulation step [s])"),
+    (True, "sim.step_s = True is outside the allowed range [0.001, 0.25]"),
+    (1.0, "sim.step_s = 1.0 is outside the allowed range [0.001, 0.25]"),      # issue 11: unstable loop
+    (60.0, "sim.step_s = 60.0 is outside the allowed range [0.001, 0.25]"),
 ])
 def test_the_step_must_be_in_range(make_node, value, message):
     _, parameters = make_node(**{"sim.step_s": value})
     with pytest.raises(ParameterError) as err:
         parameters.step_s()
     assert str(err.value).startswith(message)
+
+
+def test_a_backward_looking_node_takes_its_drive_cycle_s_1_s(make_node):
+    _, parameters = make_node(**{"sim.step_s": 1.0})
+    assert parameters.step_s(BACKWARD_STEP_S_RANGE) == 1.0
 
 
 def test_a_flag_is_a_bool_and_defaults_to_false(make_node):

@@ -14,7 +14,7 @@ import pytest
 from hypothesis import given, strategies as st
 
 from raps_core import cdr
-from raps_lockstep.scheduler import Step, StepScheduler, TapBatch
+from raps_lockstep.scheduler import Step, StepScheduler, TapBatch, Waiting
 from raps_lockstep.tap import TapBuffer, wire_bytes
 
 DT = 100_000_000  # 0.1 s
@@ -72,6 +72,20 @@ def test_a_node_without_inputs_steps_on_the_clock_alone():
     assert steps(actions) == [(0, None), (1, {}), (2, {}), (3, {})]
     assert actions[-1] == TapBatch(3 * DT)
     assert s.on_clock(3 * DT) == []
+    assert s.waiting_for() == Waiting(4, 4 * DT, True, ())
+
+
+def test_what_the_next_step_waits_for():
+    s = scheduler()
+    assert s.waiting_for() == Waiting(0, 0, True, ())            # no clock yet
+    s.on_clock(0)
+    assert s.waiting_for() == Waiting(1, DT, True, ())           # step 0 taken, the clock stopped it
+    s.on_clock(5 * DT)
+    assert s.waiting_for() == Waiting(1, DT, False, ("a", "b"))  # clock ahead: both inputs missing
+    s.on_message(1, (0, "b1"))
+    assert s.waiting_for() == Waiting(1, DT, False, ("a",))
+    s.on_message(0, (0, "a1"))
+    assert s.waiting_for() == Waiting(2, 2 * DT, False, ("a", "b"))
 
 
 def test_a_clock_allows_every_step_up_to_it_and_no_further():

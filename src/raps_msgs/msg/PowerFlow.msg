@@ -1,5 +1,6 @@
 # Decisions of the energy supervisor's rule-based power management (seed 000) for this step.
-# Powers are at the DC bus; positive = drawn from the bus, except genset_power_w (delivered to it).
+# Powers are at the DC bus; positive = drawn from the bus, except genset_power_w and charger_power_w
+# (delivered to it).
 
 std_msgs/Header header
 
@@ -14,3 +15,4 @@ bool chopper_enabled               # chopper allowed to dissipate surplus regene
 float64 speed_reference_mps        # mission speed reference [m/s]
 float64 speed_error_mps            # reference - measured speed [m/s]
 float64 soc_used                   # SOC the rules acted on (the BMS estimate) [0-1]
+float64 charger_power_w            # DC power a charger the vehicle stands at feeds the bus [W], >= 0; 0 unless charging

@@ -6,10 +6,15 @@ component: it turns the supervisor's torque request into the force the vehicle a
 the DC power of each interval. The inverter limits the DC power to its peak rating (to its
 continuous rating while its filtered load exceeds that).
 
-Conventions: a positive torque request drives forward; a negative one is a braking request.
+Conventions: torques, speeds and forces are signed + forward. In forward gear (``DriveCommand.direction``
++1) a positive torque request drives forward and a negative one is a braking request; in reverse (-1)
+everything is the mirror image: a negative request drives backwards, a positive one brakes a backward
+motion. The step works in the gear's frame (speed and request times the gear s = ±1, so the logic below
+is the forward one) and maps torque and force back with s; the friction force is a magnitude. The
+gear travels on with the force as ``DriveState.direction`` (vehicle_dynamics.py mirrors the same way).
 Braking the drive cannot deliver electrically (envelope, regen power limit, standstill) is handed
-to the friction brakes as ``friction_brake_force_n`` at the wheel. The drive never reverses the
-vehicle. At zero torque the inverter is gated off: no losses are drawn from the bus.
+to the friction brakes as ``friction_brake_force_n`` at the wheel. The drive never pushes against its
+gear. At zero torque the inverter is gated off: no losses are drawn from the bus.
 ``DriveState.efficiency`` is the propulsion efficiency between wheel and DC bus, gearbox included
 (the sense of seed 002 eq. 26), in the direction of the power flow; NaN when idle.
 The drive does not apply the pack's discharge limit: the supervisor commands within it.
@@ -24,8 +29,9 @@ Timing (docs/DESIGN.md, Jacobi lockstep). The DriveState stamped t_k carries two
   * the energy account of the interval (t_{k-2}, t_{k-1}], the latest the drive has seen end: the
     vehicle applied over it the force F_{k-2} published at t_{k-2} and moved Δx = x_{k-1} − x_{k-2}
     (Odometry(t_{k-1}) and the position the drive kept from Odometry(t_{k-2})). Its work at the wheel
-    is W = F_{k-2}·Δx (F_{k-2}·max(Δx, 0) for the electric brake, which acts against forward motion
-    only, vehicle_dynamics.py), the mean speed v̄ = Δx/dt sets the motor speed of the loss maps, and
+    is W = F_{k-2}·Δx (F_{k-2}·max(Δx, 0) in the gear's frame for the electric brake, which acts
+    against motion in the gear's sense only, vehicle_dynamics.py), the mean speed v̄ = Δx/dt sets the
+    motor speed of the loss maps, and
     P_DC = W/(dt·η_t) + L_EM(T_{k-2}, ω̄) + L_inv motoring, W·η_t/dt + L_EM + L_inv generating.
     ``shaft_power_w``, ``dc_power_w``, the three losses, ``efficiency`` and ``mode`` refer to it.
 So Σ dc_power_w·dt is the vehicle's tractive work plus the gearbox, motor and inverter losses by
@@ -55,6 +61,7 @@ class DriveModelState:
     (t_{k-1}, t_k]), ``settling_*`` at t_{k-2} (applied over (t_{k-2}, t_{k-1}], accounted now);
     ``start_position_m`` and ``start_adhesion_n`` are the odometry position at t_{k-2} (NaN before the
     first step) and the vehicle's adhesion cap there, the one it applied the settling force under.
+    Torques and forces are + forward; ``*_direction`` is the gear each was commanded in (±1.0).
     """
 
     inverter_load_w: float = 0.0
@@ -64,12 +71,15 @@ class DriveModelState:
     settling_force_n: float = 0.0
     start_position_m: float = math.nan
     start_adhesion_n: float = math.inf
+    acting_direction: float = 1.0
+    settling_direction: float = 1.0
 
     # Written out (not generated) so that mypyc compiles it: see signals.py.
     def __init__(self, inverter_load_w: float = 0.0, acting_torque_nm: float = 0.0,
                  acting_force_n: float = 0.0, settling_torque_nm: float = 0.0,
                  settling_force_n: float = 0.0, start_position_m: float = math.nan,
-                 start_adhesion_n: float = math.inf) -> None:
+                 start_adhesion_n: float = math.inf, acting_direction: float = 1.0,
+                 settling_direction: float = 1.0) -> None:
         self.inverter_load_w = inverter_load_w
         self.acting_torque_nm = acting_torque_nm
         self.acting_force_n = acting_force_n
@@ -77,6 +87,8 @@ class DriveModelState:
         self.settling_force_n = settling_force_n
         self.start_position_m = start_position_m
         self.start_adhesion_n = start_adhesion_n
+        self.acting_direction = acting_direction
+        self.settling_direction = settling_direction
 
 
 class TractionDrive(DriveMachine):
@@ -104,8 +116,12 @@ class TractionDrive(DriveMachine):
         mode, shaft_w, wheel_w, dc_w, motor_loss_w, inverter_loss_w = self._interval_account(
             state, odometry.position_m, dt_s)
 
-        omega = odometry.speed_mps * p.radps_per_mps
-        request = drive_command.torque_request_nm
+        # The gear's frame (module doc): every factor s is exactly 1.0 forward.
+        gear = -1 if drive_command.direction < 0 else 1
+        s = -1.0 if gear < 0 else 1.0
+        omega_real = odometry.speed_mps * p.radps_per_mps
+        omega = s * omega_real
+        request = s * drive_command.torque_request_nm
         power_limit = (p.inverter_peak_power_w if state.inverter_load_w <= p.inverter_continuous_power_w
                        else p.inverter_continuous_power_w)
         envelope = self.envelope_torque_nm(omega) * self.voltage_factor(pack.voltage_v)
@@ -141,18 +157,22 @@ class TractionDrive(DriveMachine):
         else:
             friction = 0.0
 
+        torque *= s
+        force *= s
         alpha = dt_s / (p.inverter_thermal_time_constant_s + dt_s)
         new_state = DriveModelState(
             inverter_load_w=state.inverter_load_w + alpha * (abs(dc_w) - state.inverter_load_w),
             acting_torque_nm=torque, acting_force_n=force,
             settling_torque_nm=state.acting_torque_nm, settling_force_n=state.acting_force_n,
-            start_position_m=odometry.position_m, start_adhesion_n=adhesion)
+            start_position_m=odometry.position_m, start_adhesion_n=adhesion,
+            acting_direction=s, settling_direction=state.acting_direction)
         output = signals.DriveState(
-            mode=mode, torque_nm=torque, torque_limit_nm=limit, motor_speed_radps=omega,
+            mode=mode, torque_nm=torque, torque_limit_nm=limit, motor_speed_radps=omega_real,
             tractive_force_n=force, friction_brake_force_n=friction, shaft_power_w=shaft_w,
             dc_power_w=dc_w, motor_loss_w=motor_loss_w, inverter_loss_w=inverter_loss_w,
             gearbox_loss_w=shaft_w - wheel_w,
-            efficiency=math.nan if mode == signals.DriveState.MODE_IDLE else efficiency_ratio(wheel_w, dc_w))
+            efficiency=math.nan if mode == signals.DriveState.MODE_IDLE else efficiency_ratio(wheel_w, dc_w),
+            direction=gear)
         return new_state, output
 
     # -- internals -------------------------------------------------------------------------------
@@ -164,13 +184,16 @@ class TractionDrive(DriveMachine):
         if torque == 0.0 or math.isnan(state.start_position_m):
             return signals.DriveState.MODE_IDLE, 0.0, 0.0, 0.0, 0.0, 0.0
         p = self.params
-        dx = position_m - state.start_position_m
-        published = state.settling_force_n
+        # In the gear the settling force was commanded in (module doc).
+        s = state.settling_direction
+        torque *= s
+        dx = s * (position_m - state.start_position_m)
+        published = s * state.settling_force_n
         # The force the vehicle applied: its own adhesion cap, at the position the interval started.
         force = min(max(published, -state.start_adhesion_n), state.start_adhesion_n)
         if force != published:
             torque *= force / published
-        # The electric brake works against forward motion only (vehicle_dynamics.py).
+        # The electric brake works against motion in the gear's sense only (vehicle_dynamics.py).
         wheel_w = force * (dx if force > 0.0 or dx > 0.0 else 0.0) / dt_s
         if wheel_w > 0.0:
             shaft_w = wheel_w / p.gearbox_efficiency

@@ -7,33 +7,38 @@ R_g = M·g·sin θ and θ = atan(gradient / 1000). Seed 002 writes its gradients
 mille reproduces its 8 197 N resistance at the maximum gradient and 9 km/h (35 % would give ~72 kN),
 so gradients are per mille here.
 
-Sign conventions: position and speed positive forward; a positive gradient is uphill forward.
+Sign conventions: position, speed and forces positive forward; a positive gradient is uphill forward.
+Reverse gear (``DriveState.direction`` -1): the step is the mirror image of the forward one. It runs
+the forward equations on the speed, the tractive force and the grade force times the gear s = ±1
+(rolling resistance, brakes and adhesion are magnitudes) and maps speed and distance back with s, so
+"forward" below reads "in the gear's sense". Every factor s is exactly 1.0 in forward gear.
 Forces are split in two kinds:
   * active forces (motoring tractive effort, gravity) can start the vehicle and reverse it;
   * passive forces (rolling resistance, aerodynamic drag, friction brakes and the electric brake,
-    i.e. a negative tractive force: the drive never motors backwards, a negative torque is always
-    a braking request) always oppose the motion and can bring the vehicle to rest but never
-    reverse it. A positive tractive force is active even while the vehicle rolls back (the drive
-    is then generating, but it pushes forward and can restart the vehicle).
+    i.e. a tractive force against the gear: the drive never pushes against its gear, such a torque
+    is always a braking request) always oppose the motion and can bring the vehicle to rest but never
+    reverse it. A tractive force in the gear's sense is active even while the vehicle rolls against
+    the gear (the drive is then generating, but it pushes in its gear and can restart the vehicle).
 At rest the rolling resistance and the friction brakes hold the vehicle up to their sum (static
 holding), so a braked vehicle stands on a grade; gravity rolls it back only when the active forces
 exceed that holding limit (e.g. released brakes on a grade).
 
 Rollback protection (``rollback_protection``, on for the APLA100-E): the vehicle is only ever
-commanded forward (a mission never reverses), so at rest a backward push is held by the holding
-brake as well, up to the adhesion limit μ·share·M·g·cos θ (a braked wheel transmits no more), the
-hill-hold a traction controller applies before the vehicle can roll against the commanded direction
-(e.g. traction withheld at the SOC floor on a grade). It does no work: the vehicle stands. A backward
-push beyond rolling resistance plus adhesion (a gradient steeper than the adhesion coefficient) still
-slides the vehicle back, against the braked wheels' adhesion force.
+commanded in its gear's sense (a mission never reverses; a task reverses with the gear), so at rest a
+push against the gear is held by the holding brake as well, up to the adhesion limit
+μ·share·M·g·cos θ (a braked wheel transmits no more), the hill-hold a traction controller applies
+before the vehicle can roll against the commanded direction (e.g. traction withheld at the SOC floor
+on a grade). It does no work: the vehicle stands. A push against the gear beyond rolling resistance
+plus adhesion (a gradient steeper than the adhesion coefficient) still slides the vehicle back,
+against the braked wheels' adhesion force.
 
 The electric brake is a drive torque against forward motion (the drive brakes only while moving
 forward and never motors backwards): it acts while the vehicle moves forward and, at rest, holds it
 against a forward push only; it does nothing while the vehicle rolls back. The vehicle does not
 reverse inside a step: brought to rest inside a step, it restarts within the step only in its former
 direction; a reversal starts from rest at the next step (a delay below one step). So the drive's force
-F does the work F·Δx over a step (F·max(Δx, 0) for the electric brake), which the traction drive
-books from the odometry alone (traction_drive.py, energy account).
+F does the work F·Δx over a step (F·max(Δx, 0) for the electric brake, in the gear's frame), which
+the traction drive books from the odometry alone (traction_drive.py, energy account).
 """
 from __future__ import annotations
 
@@ -204,9 +209,13 @@ class VehicleDynamics:
         """Advance by dt_s with the drive's forces held over the step (zero-order hold)."""
         if not dt_s > 0.0:
             raise ValueError(f"dt_s must be > 0, got {dt_s}")
-        x0, v0 = state.position_m, state.speed_mps
+        x0 = state.position_m
         rolling, grade, adhesion = self._terms[self._gradient_at(x0)]
-        tractive = min(max(drive_state.tractive_force_n, -adhesion), adhesion)
+        # The gear's frame (module doc): speed, tractive and grade force times s; mapped back below.
+        s = -1.0 if drive_state.direction < 0 else 1.0
+        v0 = s * state.speed_mps
+        grade = s * grade
+        tractive = s * min(max(drive_state.tractive_force_n, -adhesion), adhesion)
         brake = min(max(drive_state.friction_brake_force_n, 0.0), adhesion)
         electric = -tractive if tractive < 0.0 else 0.0
         active = tractive - grade if tractive > 0.0 else -grade
@@ -244,18 +253,23 @@ class VehicleDynamics:
                 else:
                     v1 = 0.0
 
-        # No reversal inside a step: |dist| is the path travelled.
+        # No reversal inside a step: |dist| is the path travelled. The work terms are frame-independent
+        # (products of two mirrored values), the electric brake's in the gear's sense.
         path = abs(dist)
         forward = dist if dist > 0.0 else 0.0
+        tractive_work = tractive * forward if electric else tractive * dist
+        grade_work = grade * dist
+        v1 = s * v1
+        dist = s * dist
         x1 = x0 + dist
         new_state = VehicleState(
             position_m=x1, speed_mps=v1,
-            tractive_work_j=state.tractive_work_j + (tractive * forward if electric else tractive * dist),
+            tractive_work_j=state.tractive_work_j + tractive_work,
             friction_brake_work_j=state.friction_brake_work_j + brake * path,
             rolling_work_j=state.rolling_work_j + rolling * path,
             # drag ∝ v²: the mean of v0² and v1² over the path
             aero_work_j=state.aero_work_j + self.vehicle.aero_coeff_n_per_mps2 * 0.5 * (v0 * v0 + v1 * v1) * path,
-            grade_work_j=state.grade_work_j + grade * dist)
+            grade_work_j=state.grade_work_j + grade_work)
         return new_state, signals.Odometry(position_m=x1, speed_mps=v1, gradient_permille=self._gradient_at(x1))
 
     # -- internals -------------------------------------------------------------------------------

@@ -10,7 +10,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Mapping
 
-from raps_core.parameters import from_mapping, load_parameter_file
+from raps_core.parameters import BACKWARD_STEP_S_RANGE, from_mapping, load_parameter_file
 from raps_core.share import vehicle_config
 from raps_service.connection import Connection, ConnectionParams
 from raps_service.driveline import FinalDrive, FinalDriveParams, Transmission, TransmissionParams
@@ -75,9 +75,12 @@ def load_config(source: str | Path = "service_van",
     sim = {**raw.get("sim", {}), **overrides.get("sim", {})}
     if "step_s" not in sim:
         raise ValueError(f"{path}: sim.step_s is missing")
-    step = float(sim["step_s"])
-    if not step > 0.0:
-        raise ValueError(f"sim.step_s = {step!r} must be > 0")
+    step = sim["step_s"]
+    lo, hi = BACKWARD_STEP_S_RANGE
+    if isinstance(step, bool) or not isinstance(step, (int, float)) or not lo <= step <= hi:
+        raise ValueError(f"{path}: sim.step_s = {step!r} is outside the allowed range [{lo:g}, {hi:g}] "
+                         "(simulation step [s]; the drive cycle is sampled at 1 s)")
+    step = float(step)
     return ServiceConfig(name=path.stem, params=params, pack=build_pack(params["ees"], params["bms"]), step_s=step)
 
 

@@ -4,6 +4,9 @@ The vehicle in backward mode (seed 000 Fig. 3-9): the day's drive cycle drives i
 the body, eq. 3-1 .. 3-7), so it steps on the clock alone. Wraps :class:`raps_service.cycle_vehicle.CycleVehicle`.
 Parameters: ``vehicle.*``, ``ees.*`` and ``bms.*`` (M_EES of the pack), ``day.*`` and ``sim.step_s`` from
 the node parameter file (raps_service.node_parameters).
+
+Status (:class:`CycleVehicleMonitor`): always OK (the cycle drives the body, nothing in it can fail),
+with the cycle's speed, acceleration and wheel power as values.
 """
 from __future__ import annotations
 
@@ -11,14 +14,32 @@ from typing import Any, Mapping
 
 from raps_msgs.msg import WheelDemand as WheelDemandMsg
 
+from raps_lockstep import diagnostics
 from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_output
+from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.signals import WheelDemand
 
 
+class CycleVehicleMonitor(diagnostics.Monitor):
+    """Where the drive cycle is (outputs: WheelDemand)."""
+
+    ok_message = "OK"
+
+    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
+               state: Any) -> None:
+        demand = results[0]
+        status.value("speed_mps", demand.speed_mps)
+        status.value("accel_mps2", demand.accel_mps2)
+        status.value("wheel_power_w", demand.wheel_power_w)
+        status.value("braking", demand.braking)
+
+
 class CycleVehicleNode(LockstepNode):
     """Thin wrapper around :class:`raps_service.cycle_vehicle.CycleVehicle`."""
+
+    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -27,6 +48,9 @@ class CycleVehicleNode(LockstepNode):
 
     def make_component(self, params: Mapping[str, Any]) -> CycleVehicle:
         return components.cycle_vehicle(params, self.dt_s)
+
+    def make_monitor(self, params: Mapping[str, Any]) -> CycleVehicleMonitor:
+        return CycleVehicleMonitor()
 
 
 def main(args=None) -> int:

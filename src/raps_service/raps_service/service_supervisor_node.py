@@ -4,6 +4,11 @@ Seed 000's power-management rules for the service vehicle (regeneration, engine 
 wrapped by :class:`raps_service.day_phase.PhasedSupervisor`: the decision for interval k, the auxiliary
 load the battery serves (PowerFlow.aux_power_w) and the day's phase, ``finished`` at the end of the day.
 Parameters: ``supervisor.*``, ``vehicle.*``, ``ees.*``, ``bms.*``, ``day.*`` and ``sim.step_s``.
+
+Status (:class:`ServiceSupervisorMonitor`): the day (phase, outcome), the engine and the low-SOC
+charging latch, and the power the pack left unserved (its PackState, one step behind). ERROR when a
+demand went unserved since the last report; engine charging at low SOC and the completed day are said
+at level OK.
 """
 from __future__ import annotations
 
@@ -13,14 +18,70 @@ from raps_msgs.msg import MissionPhase, PackState, PowerFlow
 from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as RapsCommandMsg
 
 from raps_core import signals
+from raps_lockstep import diagnostics
+from raps_lockstep.diagnostics import ERROR, OK, count_text
 from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
+from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.day_phase import PhasedSupervisor
 from raps_service.signals import PowertrainState, RapsCommand
 
 
+J_PER_KWH = 3.6e6
+
+
+class ServiceSupervisorMonitor(diagnostics.Monitor):
+    """The day, the engine and unserved power (outputs: RapsCommand, PowerFlow, MissionPhase)."""
+
+    ok_message = "OK"
+
+    def __init__(self, dt_s: float) -> None:
+        self.dt_s = dt_s
+        self.unserved_steps = 0          # since the last report
+        self.unserved_peak_w = 0.0
+        self.unserved_energy_j = 0.0     # since the start
+
+    def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
+        if inputs is not None:
+            unserved = inputs["pack"].unserved_power_w
+            if unserved > 0.0:
+                self.unserved_steps += 1
+                self.unserved_peak_w = max(self.unserved_peak_w, unserved)
+                self.unserved_energy_j += unserved * self.dt_s
+
+    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
+               state: Any) -> None:
+        command, flow, phase = results
+        outcome = "completed" if phase.finished else "under way"
+        if self.unserved_steps:
+            status.flag(ERROR, f"unserved power for {count_text(self.unserved_steps, self.dt_s)}, "
+                               f"peak {self.unserved_peak_w:.0f} W")
+        if command.charge_latched:
+            status.flag(OK, "engine charging at low SOC (latched until the high threshold)")
+        if phase.finished:
+            status.flag(OK, "day completed")
+        status.value("mission", phase.mission)
+        status.value("phase", phase.name)
+        status.value("phase_index", phase.index)
+        status.value("phase_count", phase.count)
+        status.value("mission_outcome", outcome)
+        status.value("engine_on", command.engine_on)
+        status.value("regen_enabled", command.regen_enabled)
+        status.value("charge_enabled", command.charge_enabled)
+        status.value("charge_latched", command.charge_latched)
+        status.value("soc_used", command.soc_used)
+        status.value("aux_power_w", flow.aux_power_w)
+        status.value("unserved_power_w", inputs["pack"].unserved_power_w if inputs is not None else 0.0)
+        status.value("unserved_steps", self.unserved_steps)
+        status.value("unserved_energy_kwh", self.unserved_energy_j / J_PER_KWH)
+        self.unserved_steps = 0
+        self.unserved_peak_w = 0.0
+
+
 class ServiceSupervisorNode(LockstepNode):
     """Thin wrapper around :class:`raps_service.day_phase.PhasedSupervisor`."""
+
+    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -34,6 +95,9 @@ class ServiceSupervisorNode(LockstepNode):
 
     def make_component(self, params: Mapping[str, Any]) -> PhasedSupervisor:
         return components.supervisor(params, self.dt_s)
+
+    def make_monitor(self, params: Mapping[str, Any]) -> ServiceSupervisorMonitor:
+        return ServiceSupervisorMonitor(self.dt_s)
 
 
 def main(args=None) -> int:

@@ -1,0 +1,138 @@
+"""``raps bench --only fleet``: how many vehicles the graph holds at real time, and their memory, per process mode.
+
+For each process mode (one process per node, and composed: one process per vehicle) and each fleet
+size, a short mission runs through the graph paced to wall time (``--realtime``, reliable topics, the
+pacing live mode uses). A size is held at real time when stepping took at most ``REAL_TIME_MARGIN``
+× the simulated time. Memory is the proportional set size (PSS, shared pages split between the
+processes that share them, so libraries are not counted once per process) of the node processes and
+of this process, sampled while the vehicles step; per vehicle is the growth from the smallest fleet to
+the largest, divided by the vehicles added.
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import tempfile
+import threading
+import time
+from pathlib import Path
+from typing import Any, Sequence
+
+MISSION = """\
+mission:
+  name: fleet_bench
+  description: "raps bench fleet: a short run and a work stop, paced to real time"
+  gradient_permille: 0.0
+  phases:
+    - {kind: traction, name: run, speed_mps: 2.5, distance_m: 20.0}
+    - {kind: work_stop, name: work, duration_s: 8.0}
+"""
+REAL_TIME_MARGIN = 1.05
+SAMPLE_PERIOD_S = 0.5
+
+
+def pss_kib(pid: int) -> int:
+    """The proportional set size of one process [KiB] (0 if it is gone)."""
+    try:
+        with open(f"/proc/{pid}/smaps_rollup", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("Pss:"):
+                    return int(line.split()[1])
+    except (OSError, ValueError):
+        pass
+    return 0
+
+
+def descendants(pid: int) -> list[int]:
+    """Every process below ``pid`` (from /proc)."""
+    children: dict[int, list[int]] = {}
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat", encoding="ascii") as f:
+                fields = f.read().rsplit(")", 1)[1].split()
+            children.setdefault(int(fields[1]), []).append(int(entry))
+        except (OSError, IndexError, ValueError):
+            continue
+    out, todo = [], [pid]
+    while todo:
+        for child in children.get(todo.pop(), []):
+            out.append(child)
+            todo.append(child)
+    return out
+
+
+class PeakMemory:
+    """Samples the PSS of this process and its descendants in a thread; ``peak_mib`` the largest sum."""
+
+    def __init__(self) -> None:
+        self.peak_mib = 0.0
+        self.processes = 0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="raps-bench-memory", daemon=True)
+
+    def __enter__(self) -> "PeakMemory":
+        self._thread.start()
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self._stop.set()
+        self._thread.join()
+
+    def _run(self) -> None:
+        me = os.getpid()
+        while not self._stop.wait(SAMPLE_PERIOD_S):
+            pids = [me, *descendants(me)]
+            total = sum(pss_kib(p) for p in pids) / 1024.0
+            if total > self.peak_mib:
+                self.peak_mib, self.processes = total, len(pids)
+
+
+def one_fleet(vehicles: int, composed: str | None, out_dir: Path) -> dict[str, Any]:
+    """One real-time run of ``vehicles`` vehicles; its pacing and peak memory."""
+    from raps_bringup import graph_run, orchestrator
+    mission = out_dir / "fleet_bench.yaml"
+    mission.write_text(MISSION)
+    args = argparse.Namespace(mission=str(mission), gradient_permille=None, step_s=None, config=None,
+                              namespace=None, vehicles=vehicles, realtime=True, reliable=True, out=None,
+                              json=False, domain_id=-1, set=[], initial_soc=None, composed=composed)
+    cfg, _ = orchestrator.config_from_args(args, out_dir / f"run_{vehicles}_{composed or 'process'}")
+    with PeakMemory() as memory:
+        result = graph_run.run_graph(cfg)
+    steps = result.steps_committed - 1
+    sim = steps * cfg.step_s
+    stepping = result.phases_s.get("stepping_s", result.wall_time_s)
+    return {"vehicles": vehicles, "finished": result.status == "finished", "sim_time_s": sim,
+            "stepping_s": stepping, "real_time_factor": sim / stepping if stepping > 0 else float("nan"),
+            "held": result.status == "finished" and stepping <= REAL_TIME_MARGIN * sim,
+            "peak_pss_mib": memory.peak_mib, "processes": memory.processes,
+            "startup_s": result.startup_s}
+
+
+# Fleet sizes per process mode (None: a process per node; "vehicle": composed, one process per vehicle),
+# up to the first that does not hold real time: composed reaches the issue's 50-vehicle fleet.
+SIZES: dict[str | None, tuple[int, ...]] = {None: (1, 5, 10, 20), "vehicle": (1, 10, 25, 50)}
+
+
+def benchmark(sizes: dict[str | None, Sequence[int]] | None = None) -> dict[str, Any]:
+    """Per mode: the largest size held at real time, memory per vehicle, and every run's figures."""
+    figures: dict[str, Any] = {}
+    with tempfile.TemporaryDirectory(prefix="raps-bench-fleet-") as tmp:
+        for mode, counts in (sizes or SIZES).items():
+            name = "composed" if mode else "process_per_node"
+            runs = []
+            for n in counts:
+                run = one_fleet(n, mode, Path(tmp))
+                runs.append(run)
+                if not run["held"]:
+                    break
+            held = [r["vehicles"] for r in runs if r["held"]]
+            first, last = runs[0], runs[-1]
+            per_vehicle = ((last["peak_pss_mib"] - first["peak_pss_mib"]) / (last["vehicles"] - first["vehicles"])
+                           if last["vehicles"] > first["vehicles"] else first["peak_pss_mib"])
+            figures[f"{name}_vehicles_held_at_real_time"] = max(held, default=0)
+            figures[f"{name}_memory_per_vehicle_mib"] = per_vehicle
+            figures[f"{name}_peak_pss_mib_at_{last['vehicles']}"] = last["peak_pss_mib"]
+            figures[f"{name}_runs"] = runs
+    return figures

@@ -1,0 +1,135 @@
+"""A fleet file (``raps run --fleet FLEET.yaml``): vehicles that differ, each with its own configuration,
+mission or task list, start SOC and parameter overrides.
+
+The form::
+
+    vehicles:
+      - name: v1                   # the vehicle's namespace (/v1): letters, digits, _ (required, unique)
+        config: apla100e.yaml      # vehicle configuration file (relative to the fleet file), or a name
+                                   # of raps_bringup/config (apla100e); default: the command line's
+        mission: work_cycle_40min  # mission name or file; default: the command line's
+        start_soc: 0.6             # the pack's start SOC (battery.initial_soc)
+        set:                       # parameter overrides, as --set: section.field: value
+          genset.rated_power_w: 0.0
+        tasks:                     # live mode: tasks its task server queues at start (raps_fleet.task_list)
+          - task_id: survey
+            steps: [{kind: drive, target_chainage_m: 600.0}, {kind: work, duration_s: 120}]
+
+Precedence (one rule): a fleet entry wins over the command line. For each vehicle, lowest first: the
+configuration file (the entry's ``config``, else ``--config``, else apla100e.yaml), the mission's own
+overrides and track (the entry's ``mission``, else ``--mission``), the command line's ``--set`` and
+``--initial-soc``, the entry's ``set``, the entry's ``start_soc``. The step is the run's (the
+vehicles share one clock): ``--step-s``, else the configurations' ``sim.step_s``, which must then agree.
+
+Everything is validated before any node starts; a wrong entry names the file, the vehicle and the culprit.
+"""
+from __future__ import annotations
+
+import argparse
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+import yaml
+
+from raps_bringup import overrides, run_inputs
+from raps_core.parameters import NumberLoader
+from raps_core.share import vehicle_config
+
+VEHICLE_KEYS = ("name", "config", "mission", "start_soc", "set", "tasks")
+MAX_VEHICLES = 100
+_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
+
+
+@dataclass(frozen=True)
+class FleetVehicle:
+    namespace: str                     # "/v1"
+    inputs: run_inputs.RunInputs       # configuration (with every override), mission, step
+    tasks: tuple[Any, ...]             # raps_fleet.tasks.Task, queued at start in live mode
+
+
+def _config_path(value: Any, base: Path, where: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ValueError(f"{where}: config = {value!r} must be a file or a configuration name")
+    if "/" not in value and not value.endswith((".yaml", ".yml")):
+        return str(vehicle_config(value))
+    path = Path(value)
+    return str(path if path.is_absolute() else base / path)
+
+
+def _entry_overrides(entry: Mapping[str, Any], where: str) -> overrides.Overrides:
+    out: overrides.Overrides = {}
+    given = entry.get("set") or {}
+    if not isinstance(given, dict):
+        raise ValueError(f"{where}: set must be a mapping of section.field: value, got {given!r}")
+    for name, value in given.items():
+        if isinstance(value, dict):              # nested: section: {field: value}
+            for field, item in value.items():
+                out.setdefault(str(name), {})[str(field)] = item
+            continue
+        section, dot, field = str(name).partition(".")
+        if not dot or not section or not field or "." in field:
+            raise ValueError(f"{where}: set {name!r}: write it section.field, e.g. genset.rated_power_w")
+        out.setdefault(section, {})[field] = value
+    soc = entry.get("start_soc")
+    if soc is not None:
+        if isinstance(soc, bool) or not isinstance(soc, (int, float)) or not 0.0 <= soc <= 1.0:
+            raise ValueError(f"{where}: start_soc = {soc!r} must be a number in [0, 1]")
+        out.setdefault(overrides.INITIAL_SOC[0], {})[overrides.INITIAL_SOC[1]] = float(soc)
+    return out
+
+
+def load(path: str | Path, args: argparse.Namespace) -> tuple[FleetVehicle, ...]:
+    """The vehicles of fleet file ``path`` with the command line ``args`` beneath; ValueError naming
+    the file, the vehicle and the culprit."""
+    from raps_fleet.task_list import tasks_from_list
+    path = Path(path)
+    try:
+        document = yaml.load(path.read_text(encoding="utf-8"), Loader=NumberLoader)
+    except (OSError, yaml.YAMLError) as err:
+        raise ValueError(f"fleet file {path}: {err}") from None
+    if not isinstance(document, dict) or set(document) != {"vehicles"}:
+        raise ValueError(f"fleet file {path}: one key, vehicles (a list of vehicles)")
+    entries = document["vehicles"]
+    if not isinstance(entries, list) or not 1 <= len(entries) <= MAX_VEHICLES:
+        raise ValueError(f"fleet file {path}: vehicles must list 1 to {MAX_VEHICLES} vehicles")
+    cli = overrides.from_args(args)
+    vehicles: list[FleetVehicle] = []
+    for i, entry in enumerate(entries):
+        where = f"fleet file {path}: vehicles[{i}]"
+        if not isinstance(entry, dict):
+            raise ValueError(f"{where}: a vehicle is a mapping with name, config, mission, ...")
+        name = entry.get("name")
+        if not isinstance(name, str) or not _NAME.match(name):
+            raise ValueError(f"{where}: name = {name!r} must be letters, digits and '_', not starting "
+                             "with a digit (it becomes the namespace)")
+        where = f"fleet file {path}: vehicle {name}"
+        unknown = sorted(str(k) for k in entry if k not in VEHICLE_KEYS)
+        if unknown:
+            raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a vehicle has "
+                             f"{', '.join(VEHICLE_KEYS)}")
+        if any(v.namespace == f"/{name}" for v in vehicles):
+            raise ValueError(f"{where}: the name is given twice")
+        config = (_config_path(entry["config"], path.parent, where) if "config" in entry
+                  else getattr(args, "config", None))
+        mission = entry.get("mission", getattr(args, "mission", None))
+        if mission is not None and not isinstance(mission, str):
+            raise ValueError(f"{where}: mission = {mission!r} must be a mission name or file")
+        if isinstance(mission, str) and ("/" in mission or mission.endswith((".yaml", ".yml"))) \
+                and "mission" in entry and not Path(mission).is_absolute():
+            mission = str(path.parent / mission)
+        try:
+            inputs = run_inputs.load(config, mission, gradient_permille=getattr(args, "gradient_permille", None),
+                                     step_s=getattr(args, "step_s", None),
+                                     cli=overrides.merge(cli, _entry_overrides(entry, where)))
+            tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
+        except ValueError as err:
+            raise ValueError(f"{where}: {err}") from None
+        vehicles.append(FleetVehicle(f"/{name}", inputs, tasks))
+    steps = {v.inputs.step_s for v in vehicles}
+    if len(steps) > 1:
+        listed = ", ".join(f"{v.namespace} {v.inputs.step_s:g} s" for v in vehicles)
+        raise ValueError(f"fleet file {path}: the vehicles share one clock, but their steps differ ({listed}); "
+                         "give --step-s or make sim.step_s agree")
+    return tuple(vehicles)

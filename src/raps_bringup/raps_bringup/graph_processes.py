@@ -1,0 +1,122 @@
+"""The processes of a graph run: a process per node, or composed (one ``raps_container`` per vehicle or
+one for all), and the side nodes of live mode (each vehicle's task server).
+
+Every lockstep node gets its vehicle's parameter file (``GraphConfig.params_file``, or the vehicle's own
+in ``GraphConfig.vehicle_params_files``) and ``-p`` overrides: the run's values (step, QoS choice),
+``GraphConfig.overrides`` for the node, then the vehicle's own (``GraphConfig.vehicle_overrides``), a
+later one winning. A side node is not a lockstep node: it takes no part in the start gate or the step
+protocol, but it is started, supervised (its exit ends the run) and stopped with the graph.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Mapping, Sequence
+
+from raps_bringup.processes import (CONTAINER, NodeProcess, container_arguments, node_command, ros_arguments,
+                                    ros_value)
+from raps_core.graph import NodeSpec
+
+if TYPE_CHECKING:
+    from raps_bringup.graph_run import GraphConfig
+
+
+@dataclass(frozen=True)
+class SideNode:
+    """A node beside a vehicle's graph, e.g. its task server: started with ``params_files`` in order (a
+    later file wins) and ``parameters`` as ``-p`` overrides."""
+
+    spec: NodeSpec
+    namespace: str
+    params_files: tuple[Path, ...]
+    parameters: Mapping[str, Any] = field(default_factory=dict)
+
+
+def process_count(n_vehicles: int, n_nodes: int, composed: str | None, n_side: int = 0) -> int:
+    """How many node processes (DDS participants) a run starts, by ``composed`` mode."""
+    if composed == "vehicle":
+        lockstep = n_vehicles
+    elif composed == "all":
+        lockstep = 1
+    else:
+        lockstep = n_vehicles * n_nodes
+    return lockstep + n_side
+
+
+def node_parameters(cfg: GraphConfig, spec: NodeSpec, namespace: str = "") -> dict[str, Any]:
+    """The ``-p`` overrides of one node of vehicle ``namespace`` (on top of its parameter file)."""
+    # sim.any_clock false: only this run's clock may step the nodes, not one another process publishes.
+    return {"use_sim_time": True, "sim.step_s": float(cfg.step_s),
+            "sim.best_effort": cfg.best_effort, "sim.batched_inputs": cfg.best_effort,
+            "sim.any_clock": False, **cfg.overrides.get(spec.name, {}),
+            **cfg.vehicle_overrides.get(namespace, {}).get(spec.name, {})}
+
+
+def params_file_of(cfg: GraphConfig, namespace: str) -> Path:
+    """The parameter file of vehicle ``namespace``: its own, else the run's."""
+    return cfg.vehicle_params_files.get(namespace, cfg.params_file)
+
+
+def log_name(namespace: str) -> str:
+    return namespace.strip('/').replace('/', '_') or 'root'
+
+
+def node_processes(cfg: GraphConfig, env: dict[str, str] | None = None) -> list[NodeProcess]:
+    """The node processes of a run, by vehicle, then node (not started), then the side nodes; ``env``
+    is their environment. Composed: one raps_container per vehicle, or one for all, with each node's
+    own arguments."""
+    if cfg.composed is not None:
+        processes = _container_processes(cfg, env)
+    else:
+        processes = []
+        for ns in cfg.namespaces:
+            for spec in cfg.nodes:
+                log = cfg.log_dir / f"{log_name(ns)}_{spec.name}.log"
+                processes.append(NodeProcess(spec, ns, node_command(spec) + ros_arguments(
+                    ns, params_file_of(cfg, ns), node_parameters(cfg, spec, ns)), log, env=env))
+    return processes + side_processes(cfg, env)
+
+
+def _container_processes(cfg: GraphConfig, env: dict[str, str] | None) -> list[NodeProcess]:
+    groups = ([(ns, (ns,)) for ns in cfg.namespaces] if cfg.composed == "vehicle"
+              else [("", tuple(cfg.namespaces))])
+    processes = []
+    for label_ns, namespaces in groups:
+        nodes = [(ns, spec) for ns in namespaces for spec in cfg.nodes]
+        command = node_command(CONTAINER) + container_arguments(
+            [(spec.name, ros_arguments(ns, params_file_of(cfg, ns), node_parameters(cfg, spec, ns)))
+             for ns, spec in nodes])
+        name = log_name(label_ns) if cfg.composed == "vehicle" else "all"
+        processes.append(NodeProcess(CONTAINER, label_ns, command,
+                                     cfg.log_dir / f"{name}_{CONTAINER.name}.log", env=env))
+    return processes
+
+
+def side_arguments(side: SideNode) -> list[str]:
+    """``--ros-args`` of a side node: namespace, every parameter file in order, then ``-p`` values."""
+    args = ["--ros-args"]
+    if side.namespace:
+        args += ["-r", f"__ns:={side.namespace}"]
+    for path in side.params_files:
+        args += ["--params-file", str(path)]
+    for name, value in side.parameters.items():
+        args += ["-p", f"{name}:={ros_value(value)}"]
+    return args
+
+
+def side_processes(cfg: GraphConfig, env: dict[str, str] | None = None) -> list[NodeProcess]:
+    return [NodeProcess(side.spec, side.namespace, node_command(side.spec) + side_arguments(side),
+                        cfg.log_dir / f"{log_name(side.namespace)}_{side.spec.name}.log", env=env)
+            for side in cfg.side_nodes]
+
+
+def composed_placement(n_vehicles: int, cpus: Sequence[int], composed: str
+                       ) -> tuple[list[list[set[int]]], set[int]]:
+    """CPUs of each container and of the recorder, for a composed run flat out: a container is one
+    thread, so a vehicle's container runs on its loop's CPU (as placement.cpu_placement places a
+    vehicle's step loop), one container for all on every CPU but the recorder's."""
+    cpus = sorted(cpus)
+    recorder, loops = ({cpus[-1]}, cpus[:-1]) if len(cpus) >= 2 else (set(cpus), cpus)
+    if composed == "vehicle":
+        return [[{loops[v % len(loops)]}] for v in range(n_vehicles)], recorder
+    return [[set(loops)]], recorder

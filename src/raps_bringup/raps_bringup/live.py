@@ -1,0 +1,186 @@
+"""``raps run --live`` and ``raps run --fleet FLEET.yaml``: a graph of vehicles that may differ, kept up in
+real time for a fleet stack to command.
+
+- Vehicles: a fleet file's (:mod:`raps_bringup.fleet_file`: each its configuration, mission, start SOC,
+  overrides, task list; a fleet entry wins over the command line), else ``--vehicles``/``--namespace``
+  of the command line, all alike. Each gets its own parameter file and mission file in the run folder.
+- ``--live``: the clock at ``--rate`` times real time (default 1), advanced one step at a time once the
+  step before is recorded (``/clock`` follows the data), step topics RELIABLE (any subscriber matches
+  them), no mission end and no step limit: the run goes on until SIGINT or SIGTERM, the bag records
+  throughout and is closed with every complete step (exit status 128 + the signal's number, as for
+  any run a signal ends). Each vehicle gets a task server beside its graph (``raps_fleet``'s
+  ``task_server_node`` in its namespace: the ``task`` action, ``task/command`` to the energy supervisor,
+  which follows it) with the vehicle's parameter file and the fleet sections (``raps_fleet``'s
+  config/fleet.yaml: track map, chargers, task parameters); ``task/command`` is recorded.
+  ``--vda5050 mqtt://HOST:PORT``: each task server runs the VDA 5050 bridge on that broker, serial
+  number the vehicle's name.
+- Without ``--live`` a fleet run goes flat out to the end of every vehicle's mission, like ``--vehicles``,
+  and reports each vehicle against its own mission.
+"""
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from raps_bringup import CommandError, discovery, fleet_file, graph_processes, mission_check, param_file, \
+    run_checks, run_inputs, run_report
+from raps_bringup.engine import EXIT_MISSION_INCOMPLETE, check_components, default_max_steps
+from raps_bringup.fleet_file import FleetVehicle
+from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, SideNode, run_graph
+from raps_core import graph
+from raps_core.graph import NodeSpec
+
+TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
+LIVE_PARAMETER = "sim.live"
+
+
+def vehicles_of(args: argparse.Namespace) -> tuple[FleetVehicle, ...]:
+    """The run's vehicles, validated (nothing started, nothing written); ValueError naming the culprit."""
+    from raps_bringup.orchestrator import vehicle_namespaces
+    if getattr(args, "fleet", None):
+        if getattr(args, "namespace", None) or getattr(args, "vehicles", 1) != 1:
+            raise ValueError("--fleet names the vehicles: leave out --namespace and --vehicles")
+        vehicles = fleet_file.load(args.fleet, args)
+    else:
+        run_checks.check_namespace(args.namespace)
+        inputs = run_inputs.from_args(args)
+        vehicles = tuple(FleetVehicle(ns, inputs, ()) for ns in vehicle_namespaces(args.namespace, args.vehicles))
+    for v in vehicles:
+        try:
+            check_components(v.inputs.config, v.inputs.mission)
+        except ValueError as err:
+            raise ValueError(f"{v.namespace or 'the vehicle'}: {err}") from None
+    live = bool(getattr(args, "live", False))
+    discovery.needs_profile(graph_processes.process_count(
+        len(vehicles), len(graph.NODES), getattr(args, "composed", None), len(vehicles) if live else 0) + 1)
+    return vehicles
+
+
+def _vehicle_dir(out_dir: Path, namespace: str) -> Path:
+    return out_dir / "vehicles" / graph_processes.log_name(namespace)
+
+
+def config_for(args: argparse.Namespace, vehicles: tuple[FleetVehicle, ...], out_dir: Path) -> GraphConfig:
+    """The GraphConfig of a live or fleet run; writes each vehicle's parameter, mission and task files."""
+    from raps_fleet.config import default_fleet_file
+    from raps_fleet.task_list import task_list_text
+    live = bool(getattr(args, "live", False))
+    files: dict[str, Path] = {}
+    per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
+    sides = []
+    for v in vehicles:
+        directory = _vehicle_dir(out_dir, v.namespace)
+        params_file = param_file.write(v.inputs.config, directory).resolve()
+        mission_file = (directory / "mission.yaml").resolve()
+        mission_file.write_text(mission_check.normalized_mission_text(v.inputs.resolved), encoding="utf-8")
+        gradient = float(v.inputs.mission.gradient_permille)
+        files[v.namespace] = params_file
+        supervisor = {"mission.name": str(mission_file), "mission.gradient_permille": gradient}
+        if live:
+            supervisor[LIVE_PARAMETER] = True
+        per_vehicle[v.namespace] = {"energy_supervisor": supervisor,
+                                    "vehicle_dynamics": {"track.gradient_permille": gradient}}
+        if live:
+            parameters: dict[str, Any] = {"vda5050.serial_number": graph_processes.log_name(v.namespace)}
+            if v.tasks:
+                task_file = (directory / "tasks.yaml").resolve()
+                task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
+                parameters["task_list"] = str(task_file)
+            if getattr(args, "vda5050", None):
+                parameters["vda5050.broker_url"] = args.vda5050
+            sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file()), parameters))
+    step_s = vehicles[0].inputs.step_s
+    max_steps = None if live else max(default_max_steps(v.inputs.mission, step_s) for v in vehicles)
+    realtime = live or bool(getattr(args, "realtime", False))
+    return GraphConfig(
+        params_file=files[vehicles[0].namespace], step_s=float(step_s),
+        namespaces=tuple(v.namespace for v in vehicles), bag_dir=out_dir / "bag", log_dir=out_dir / "logs",
+        overrides={}, window=1 if realtime else DEFAULT_WINDOW, realtime=realtime,
+        best_effort=not (realtime or getattr(args, "reliable", False)), max_steps=max_steps,
+        domain_id=getattr(args, "domain_id", None), composed=getattr(args, "composed", None),
+        live=live, rate=float(getattr(args, "rate", None) or 1.0), vehicle_params_files=files,
+        vehicle_overrides=per_vehicle, side_nodes=tuple(sides))
+
+
+def check_broker(url: str, timeout_s: float = 2.0) -> None:
+    """ValueError unless the MQTT broker of ``url`` (``mqtt://HOST:PORT``) takes a TCP connection: a
+    bridge that cannot connect would stop its task server, and so the run, after the start."""
+    import socket
+    from urllib.parse import urlparse
+    parsed = urlparse(url)
+    try:
+        with socket.create_connection((parsed.hostname, parsed.port or 1883), timeout=timeout_s):
+            pass
+    except OSError as err:
+        raise ValueError(f"--vda5050 {url}: cannot reach the broker ({err.strerror or err})") from None
+
+
+def main(args: argparse.Namespace) -> int:
+    """A live or fleet run; the exit status (see the module docstring)."""
+    from raps_bringup.orchestrator import lease_domain
+    if not getattr(args, "live", False) and (getattr(args, "rate", None) is not None
+                                             or getattr(args, "vda5050", None)):
+        raise CommandError("--rate and --vda5050 belong to a live run: give --live too")
+    try:
+        vehicles = vehicles_of(args)
+        if getattr(args, "vda5050", None):
+            check_broker(args.vda5050)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
+    info = sys.stderr if args.json else sys.stdout
+    with lease_domain(args) as lease:
+        try:
+            out_dir = run_checks.prepare_out_dir(Path(args.out)) if args.out else run_checks.default_out_dir()
+            cfg = config_for(args, vehicles, out_dir)
+        except (ValueError, OSError) as err:
+            raise CommandError(str(err)) from None
+        what = (f"live at {cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM" if cfg.live
+                else "fleet run")
+        names = ", ".join(v.namespace or "/" for v in vehicles)
+        print(f"{len(vehicles)} vehicle(s) ({names}), step {cfg.step_s:g} s, node graph {what}, "
+              f"ROS domain {lease.domain_id}; bag {cfg.bag_dir}", file=info, flush=True)
+        result = run_graph(cfg, lease=lease)
+    status = _report(args, cfg, vehicles, result, out_dir)
+    if not result.teardown_finished:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
+
+
+def _report(args: argparse.Namespace, cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], result: Any,
+            out_dir: Path) -> int:
+    from raps_analysis import kpi
+    if cfg.live or result.status not in ("finished", "max_steps"):
+        print(f"raps run: {result.message}", file=sys.stderr)
+        where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
+                 if result.steps_committed > 0 else "no step was recorded (no bag kept)")
+        print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
+        return result.exit_code
+    completed = result.status == "finished"
+    status = 0 if completed else EXIT_MISSION_INCOMPLETE
+    all_kpis = {}
+    for v in vehicles:
+        own = dataclasses.replace(cfg, params_file=cfg.vehicle_params_files[v.namespace])
+        day = v.inputs.config.extra.get("duty_day")
+        series, kpis = run_report.series_and_kpis(own, v.namespace, mission=v.inputs.mission, day=day,
+                                                  within_limit=completed)
+        kpis["wall_time_s"] = result.wall_time_s
+        kpis["ros_domain_id"] = result.domain_id
+        if not kpis.get("mission_completed", completed):
+            status = status or EXIT_MISSION_INCOMPLETE
+        run_report.write_report(out_dir, own, v.namespace, series, v.inputs.mission.name,
+                                notes=[f"ROS domain {result.domain_id}"], day=day)
+        all_kpis[v.namespace] = kpis
+        print(f"vehicle {v.namespace}:")
+        kpi.print_summary(kpis, False)
+    print(f"{result.steps_committed - 1} steps in {result.wall_time_s:.2f} s wall; bag {cfg.bag_dir}; "
+          f"ROS domain {result.domain_id}")
+    if args.json:
+        print(json.dumps(kpi.json_ready({"bag": str(cfg.bag_dir), "vehicles": all_kpis}), sort_keys=True))
+    return status

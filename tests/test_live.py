@@ -1,0 +1,298 @@
+"""Live mode (issue 15): three differing vehicles from a fleet file, commanded while the graph runs.
+
+``raps run --live --rate 10 --fleet F --composed --vda5050 mqtt://...`` on a real mosquitto broker (the
+raps_fleet tests' fixture), the real node graph and its task servers. Through the ``task`` action: v1
+drives to 40 m and works there (completed, feedback checked), v2 drives towards 400 m and is cancelled
+under way (it stops and holds), v3 charges at the depot it stands at to half a point above its SOC
+(completed: the charger's power reached the pack). Then v3 gets a VDA 5050 order over MQTT, a drive to
+30 m with a work action, and completes it. SIGINT ends the run (exit status 130); the bag holds every vehicle's
+steps, its task commands and the diagnostics, and every MQTT message the bridge sent validates
+against the official schemas.
+"""
+from __future__ import annotations
+
+import importlib.util
+import json
+import math
+import signal
+import threading
+import time
+from pathlib import Path
+
+import pytest
+
+import graph_testing as gt
+
+rclpy = pytest.importorskip("rclpy")
+mqtt = pytest.importorskip("paho.mqtt.client")
+from paho.mqtt.enums import CallbackAPIVersion  # noqa: E402
+from rclpy.action import ActionClient  # noqa: E402
+from rclpy.executors import MultiThreadedExecutor  # noqa: E402
+from raps_msgs.action import Task  # noqa: E402
+from raps_msgs.msg import PackState, TaskCommand, TaskStep  # noqa: E402
+from rclpy.serialization import deserialize_message  # noqa: E402
+from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
+
+from raps_bag import bag_reader  # noqa: E402
+from raps_fleet import vda5050  # noqa: E402
+
+# The raps_fleet tests' broker fixture and schema validation, reused (not a package: loaded by path).
+_spec = importlib.util.spec_from_file_location(
+    "raps_fleet_test_conftest", gt.ROOT / "src" / "raps_fleet" / "test" / "conftest.py")
+fleet_fixtures = importlib.util.module_from_spec(_spec)
+_spec.loader.exec_module(fleet_fixtures)
+mosquitto = fleet_fixtures.mosquitto
+
+TEST_INDEX = 70
+RATE = 10.0
+# v3 charges this much above its SOC (BMS estimate) when the task is sent: ~0.35 kWh, ~20 s at the depot.
+CHARGE_SOC = 0.005
+FLEET = """\
+vehicles:
+  - name: v1
+    start_soc: 0.9
+  - name: v2
+    start_soc: 0.7
+    set: {loads.aux_power_w: 2500.0}
+  - name: v3
+    start_soc: 0.5
+    set:
+      loads: {aux_power_w: 1500.0}
+"""
+
+
+class Master:
+    """A VDA 5050 master control: records what the bridge of ``serial`` sends, sends it orders."""
+
+    def __init__(self, port: int, serial: str) -> None:
+        self.prefix = f"uagv/v2/RAPS/{serial}/"
+        self.received: list[tuple[str, dict]] = []
+        self.lock = threading.Lock()
+        self.headers = vda5050.Headers(vda5050.Identity("RAPS", serial))
+        self.client = mqtt.Client(callback_api_version=CallbackAPIVersion.VERSION2, client_id="live-test-master")
+        self.client.on_message = self._on_message
+        subscribed = threading.Event()
+        self.client.on_subscribe = lambda *args: subscribed.set()
+        self.client.connect("127.0.0.1", port)
+        self.client.loop_start()
+        self.client.subscribe(self.prefix + "#", qos=1)
+        assert subscribed.wait(5.0)
+
+    def _on_message(self, client, userdata, message) -> None:
+        name = message.topic[len(self.prefix):]
+        if name in vda5050.OUTBOUND:
+            with self.lock:
+                self.received.append((name, json.loads(message.payload)))
+
+    def messages(self, name: str | None = None) -> list[tuple[str, dict]]:
+        with self.lock:
+            return [(t, m) for t, m in self.received if name is None or t == name]
+
+    def send(self, name: str, body: dict) -> None:
+        message = {**self.headers.header(name), **body}
+        self.client.publish(self.prefix + name, json.dumps(message), qos=0).wait_for_publish(2.0)
+
+    def close(self) -> None:
+        self.client.loop_stop()
+        self.client.disconnect()
+
+
+def wait_for(predicate, timeout_s: float, what: str):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    raise AssertionError(f"timed out after {timeout_s:g} s waiting for {what}")
+
+
+class Fleet:
+    """Action clients of the three vehicles on one executor spinning in a thread."""
+
+    def __init__(self, domain_id: int) -> None:
+        self.context = rclpy.context.Context()
+        rclpy.init(context=self.context, domain_id=domain_id)
+        self.node = rclpy.create_node("live_test_fleet_manager", context=self.context)
+        self.clients = {v: ActionClient(self.node, Task, f"/{v}/task") for v in ("v1", "v2", "v3")}
+        self.packs: dict[str, PackState] = {}
+        for v in ("v1", "v2", "v3"):
+            self.node.create_subscription(PackState, f"/{v}/battery/pack",
+                                          lambda msg, v=v: self.packs.__setitem__(v, msg), 10)
+        self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
+        self.executor.add_node(self.node)
+        self.thread = threading.Thread(target=self._spin, daemon=True)
+        self.thread.start()
+
+    def _spin(self) -> None:
+        try:
+            self.executor.spin()
+        except Exception:
+            pass
+
+    def send(self, vehicle: str, task_id: str, steps: list[TaskStep]) -> tuple[object, list]:
+        """(goal handle, feedback list) once the goal is accepted."""
+        feedback: list = []
+        client = self.clients[vehicle]
+        assert client.wait_for_server(timeout_sec=30.0), f"no task action server of {vehicle}"
+        future = client.send_goal_async(Task.Goal(task_id=task_id, steps=steps),
+                                        feedback_callback=lambda msg: feedback.append(msg.feedback))
+        handle = wait_for(lambda: future.done() and future.result(), 30.0, f"{vehicle} to take {task_id}")
+        assert handle.accepted
+        return handle, feedback
+
+    def close(self) -> None:
+        self.executor.shutdown()
+        for client in self.clients.values():
+            client.destroy()
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
+def result_of(handle, timeout_s: float):
+    future = handle.get_result_async()
+    wait_for(future.done, timeout_s, "the task's result")
+    return future.result().result
+
+
+def drive(target_m: float) -> TaskStep:
+    return TaskStep(kind=TaskStep.KIND_DRIVE, target_chainage_m=target_m)
+
+
+def node_at(node_id: str, sequence_id: int, chainage_m: float, actions=()) -> dict:
+    return {"nodeId": node_id, "sequenceId": sequence_id, "released": True,
+            "nodePosition": {"x": chainage_m, "y": 0.0, "mapId": "site"}, "actions": list(actions)}
+
+
+def task_commands(bag_dir: Path, vehicle: str) -> list[TaskCommand]:
+    return [deserialize_message(bytes(m.data), TaskCommand)
+            for m in bag_reader.read_messages(bag_dir, [f"/{vehicle}/task/command"])]
+
+
+def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquitto):
+    fleet_file = tmp_path / "fleet.yaml"
+    fleet_file.write_text(FLEET)
+    out = tmp_path / "live"
+    env = gt.environment(TEST_INDEX)
+    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
+                                       "--vda5050", f"mqtt://127.0.0.1:{mosquitto}", "--out", str(out)), env)
+    master = Master(mosquitto, "v3")
+    fleet = Fleet(int(env["ROS_DOMAIN_ID"]))
+    try:
+        # v1 drives out and works; v2 is cancelled under way; v3 starts charging at the depot.
+        h1, fb1 = fleet.send("v1", "work-40", [drive(40.0), TaskStep(kind=TaskStep.KIND_WORK, duration_s=5.0,
+                                                                     equipment_power_w=3000.0)])
+        h2, fb2 = fleet.send("v2", "far", [drive(400.0)])
+        soc3 = wait_for(lambda: fleet.packs.get("v3"), 30.0, "v3's battery/pack").soc_estimated
+        h3, fb3 = fleet.send("v3", "charge", [TaskStep(kind=TaskStep.KIND_CHARGE, charger_id="depot",
+                                                       target_soc=soc3 + CHARGE_SOC)])
+        wait_for(lambda: any(f.phase == Task.Feedback.PHASE_DRIVING and f.speed_mps > 1.0 for f in fb2), 60.0,
+                 "v2 under way")
+        h2.cancel_goal_async()
+        r1, r2, r3 = result_of(h1, 60.0), result_of(h2, 30.0), result_of(h3, 60.0)
+
+        # v3: a VDA 5050 order to 30 m with a work action there.
+        wait_for(lambda: master.messages("state"), 10.0, "v3's VDA 5050 state")
+        work = {"actionId": "w1", "actionType": "work", "blockingType": "HARD",
+                "actionParameters": [{"key": "duration", "value": 5.0}, {"key": "equipmentPower", "value": 2000.0}]}
+        master.send("order", {"orderId": "o1", "orderUpdateId": 0,
+                              "nodes": [node_at("n0", 0, 0.0), node_at("n1", 2, 30.0, [work])],
+                              "edges": [{"edgeId": "e01", "sequenceId": 1, "released": True, "startNodeId": "n0",
+                                         "endNodeId": "n1", "actions": []}]})
+
+        def order_done():
+            for _, state in reversed(master.messages("state")):
+                if state["orderId"] == "o1":
+                    actions = {a["actionId"]: a["actionStatus"] for a in state["actionStates"]}
+                    return state if not state["nodeStates"] and actions.get("w1") == "FINISHED" else None
+            return None
+
+        final = wait_for(order_done, 60.0, "v3 to finish the VDA 5050 order")
+    finally:
+        fleet.close()
+        master.close()
+        if run.poll() is None:
+            run.send_signal(signal.SIGINT)
+        stdout, stderr = run.communicate(timeout=60)
+    assert run.returncode == 128 + signal.SIGINT, stderr[-3000:]
+    assert "SIGINT received" in stderr and "complete step(s) closed" in stderr
+
+    # v1: completed, with feedback on the way.
+    assert r1.outcome == Task.Result.OUTCOME_COMPLETED, r1.reason
+    assert (r1.steps_completed, r1.steps_total) == (2, 2)
+    assert r1.distance_m == pytest.approx(40.0, abs=0.6) and r1.duration_s > 20.0 and r1.energy_used_kwh > 0.0
+    assert 0.0 < r1.soc_end <= 1.0 and 0.0 < r1.soc_start <= 1.0
+    phases = [f.phase for f in fb1]
+    assert Task.Feedback.PHASE_DRIVING in phases and Task.Feedback.PHASE_WORKING in phases
+    driving = [f.position_m for f in fb1 if f.phase == Task.Feedback.PHASE_DRIVING]
+    assert driving == sorted(driving) and all(0.0 < f.soc <= 1.0 and f.eta_s >= 0.0 for f in fb1)
+    assert all(f.task_id == "work-40" and f.steps_total == 2 for f in fb1)
+    # v2: cancelled under way; v3: charged.
+    assert r2.outcome == Task.Result.OUTCOME_CANCELLED and 0.0 < r2.distance_m < 400.0
+    assert r3.outcome == Task.Result.OUTCOME_COMPLETED, r3.reason
+    assert r3.energy_charged_kwh > 0.1 and r3.soc_end >= soc3 + CHARGE_SOC - 1e-9 and r3.distance_m < 0.5
+    assert any(f.phase == Task.Feedback.PHASE_CHARGING for f in fb3)
+    assert final["lastNodeId"] == "n1" and not final["driving"]
+
+    bag = out / "bag"
+    series = {v: bag_reader.read_series(bag, f"/{v}")[0] for v in ("v1", "v2", "v3")}
+    assert series["v1"]["odometry.position_m"][-1] == pytest.approx(40.0, abs=0.6)
+    assert series["v2"]["odometry.speed_mps"][-1] == pytest.approx(0.0, abs=1e-3)
+    assert 0.0 < series["v2"]["odometry.position_m"][-1] < 400.0
+    assert series["v3"]["odometry.position_m"][-1] == pytest.approx(30.0, abs=0.6)
+    # The vehicles differ: their start SOCs (the pack's true SOC at step 0).
+    assert [round(float(series[v]["pack.soc"][0]), 3) for v in ("v1", "v2", "v3")] == [0.9, 0.7, 0.5]
+    modes = {v: [c.mode for c in task_commands(bag, v)] for v in ("v1", "v2", "v3")}
+    assert {TaskCommand.MODE_DRIVE, TaskCommand.MODE_WORK} <= set(modes["v1"])
+    # Cancelled: it held until it stood, then idles (stands) where it stopped.
+    drive_at = modes["v2"].index(TaskCommand.MODE_DRIVE)
+    assert TaskCommand.MODE_HOLD in modes["v2"][drive_at:] and modes["v2"][-1] == TaskCommand.MODE_IDLE
+    assert {TaskCommand.MODE_CHARGE, TaskCommand.MODE_DRIVE, TaskCommand.MODE_WORK} <= set(modes["v3"])
+    # The depot charger fed v3's bus (PowerFlow) and its pack took the energy; every node reported.
+    charger_w = series["v3"]["power_flow.charger_power_w"]
+    assert charger_w.max() > 10e3 and series["v1"]["power_flow.charger_power_w"].max() == 0.0
+    assert series["v3"]["pack.energy_in_j"][-1] > r3.energy_charged_kwh * 3.6e6 * 0.9
+    names = set()
+    for m in bag_reader.read_messages(bag, ["/diagnostics"]):
+        names.update(s.name for s in deserialize_message(bytes(m.data), DiagnosticArray).status)
+    assert names == {f"/{v}/{n}" for v in ("v1", "v2", "v3") for n in
+                     ("energy_supervisor", "traction_drive", "vehicle_dynamics", "battery", "braking_chopper")}
+    # Every MQTT message the bridge sent validates against the official schemas.
+    sent = master.messages()
+    assert {name for name, _ in sent} >= {"connection", "state", "factsheet", "visualization"}
+    for name, message in sent:
+        fleet_fixtures.validate_vda(name, message)
+    assert all(math.isfinite(m["batteryState"]["batteryCharge"]) for n, m in sent if n == "state")
+
+
+def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles(tmp_path):
+    """The README walk-through: raps_fleet's example_fleet_manager against a live fleet of three
+    vehicles that differ; v3 starts below the charge threshold and charges first (at the depot it
+    stands at), the work orders are done by whoever is free, and the manager ends once all are done."""
+    fleet_file = tmp_path / "fleet.yaml"
+    fleet_file.write_text(FLEET.replace("start_soc: 0.5", "start_soc: 0.33"))
+    out = tmp_path / "live"
+    env = gt.environment(TEST_INDEX)
+    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
+                                       "--out", str(out)), env)
+    manager = [str(gt.ros_helpers.installed_executable("raps_fleet", "example_fleet_manager")), "--ros-args",
+               "-p", "vehicles:=[v1, v2, v3]", "-p", "work_chainage_m:=[60.0, 120.0, 180.0]",
+               "-p", "work_duration_s:=[10.0, 10.0, 10.0]", "-p", "work_equipment_power_w:=[3000.0, 3000.0, 3000.0]",
+               "-p", "charge_below_soc:=0.35", "-p", "charge_to_soc:=0.352"]
+    try:
+        fm = gt.popen(manager, env)
+        _, log = fm.communicate(timeout=90)   # rclpy logs on stderr
+    finally:
+        if run.poll() is None:
+            run.send_signal(signal.SIGINT)
+        stdout, stderr = run.communicate(timeout=60)
+    assert fm.returncode == 0 and run.returncode == 128 + signal.SIGINT, stderr[-3000:]
+    completed = [line for line in log.splitlines() if " completed " in line]
+    assert sum(f"-w{i} completed" in line for line in completed for i in (1, 2, 3)) == 3, log
+    assert any(line.split("]: ")[-1].startswith("v3: v3-charge") for line in completed), log
+    charged = series_end(out / "bag", "v3")
+    assert charged["power_flow.charger_power_w"].max() > 10e3
+
+
+def series_end(bag: Path, vehicle: str) -> dict:
+    return bag_reader.read_series(bag, f"/{vehicle}")[0]
