@@ -103,7 +103,8 @@ def one_fleet(vehicles: int, composed: str | None, out_dir: Path) -> dict[str, A
     steps = result.steps_committed - 1
     sim = steps * cfg.step_s
     stepping = result.phases_s.get("stepping_s", result.wall_time_s)
-    return {"vehicles": vehicles, "finished": result.status == "finished", "sim_time_s": sim,
+    return {"vehicles": vehicles, "finished": result.status == "finished", "status": result.status,
+            "message": result.message[:300], "sim_time_s": sim,
             "stepping_s": stepping, "real_time_factor": sim / stepping if stepping > 0 else float("nan"),
             "held": result.status == "finished" and stepping <= REAL_TIME_MARGIN * sim,
             "peak_pss_mib": memory.peak_mib, "processes": memory.processes,

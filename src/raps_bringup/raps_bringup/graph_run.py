@@ -285,12 +285,11 @@ class _Run:
             self._observe_shm()
             for p in self.processes:
                 p.note_cpu()
-            # The bag first (nothing more is written once the loop has ended), then the nodes.
+            # The bag first (nothing more is written once the loop has ended), then this process's DDS
+            # participant, then the nodes: torn down after the nodes, the participant can block for good
+            # in rcl_publisher_fini on a shared-memory port lock that a node SIGKILLed by the stop
+            # escalation left (seen with 20 vehicles on two cores: the teardown held the GIL > 18 s).
             self._close_bag()
-            stop_start = time.perf_counter()
-            stop_processes(self.processes)
-            self.stop_s = time.perf_counter() - stop_start
-            placement.restore_scheduling(policy, own_cpus)
             recorder = self.recorder
 
             def teardown() -> None:
@@ -299,10 +298,15 @@ class _Run:
                 context.try_shutdown()
                 context.destroy()
 
-            self.teardown_finished = shutdown.bounded(teardown)
+            timeout_s = shutdown.teardown_timeout_s(len(self.processes) + 1)
+            self.teardown_finished = shutdown.bounded(teardown, timeout_s)
             if not self.teardown_finished:
                 print(f"raps run: warning: the DDS teardown did not return within "
-                      f"{shutdown.TEARDOWN_TIMEOUT_S:g} s; leaving without it", file=sys.stderr)
+                      f"{timeout_s:g} s; leaving without it", file=sys.stderr)
+            stop_start = time.perf_counter()
+            stop_processes(self.processes)
+            self.stop_s = time.perf_counter() - stop_start
+            placement.restore_scheduling(policy, own_cpus)
             self.shm_removed = len(self.shm.clean(own_files_too=not self.teardown_finished))
             self.watchdog.disarm()
 

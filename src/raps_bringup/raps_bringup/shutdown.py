@@ -28,6 +28,14 @@ BACKSTOP_EXTRA_S = 3.0       # the native backstop after the Python watchdog
 # DDS teardown (destroy node, rclpy shutdown) at the end of a run: well under 1 s normally, but with
 # 50 peers on two loaded cores it was seen to pass 5 s; only a blocked teardown waits this long.
 TEARDOWN_TIMEOUT_S = 15.0
+# Destroying the recorder's entities takes longer the more peers they matched (seen: more than 18 s,
+# the GIL held, with 100 node processes on two cores): the deadline grows with the processes.
+TEARDOWN_S_PER_PROCESS = 0.5
+
+
+def teardown_timeout_s(processes: int) -> float:
+    """The deadline of the DDS teardown of a run of ``processes`` DDS processes."""
+    return max(TEARDOWN_TIMEOUT_S, TEARDOWN_S_PER_PROCESS * processes)
 
 # faulthandler keeps one timer per process: the armed watchdog's wins over a teardown's.
 _watchdog_armed = False
