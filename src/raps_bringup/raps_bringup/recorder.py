@@ -276,7 +276,10 @@ class Recorder(Node):
         now = time.monotonic()
         self._mark_cpu(now)
         if commit.committed == 0 and now - commit.created_at > cfg.start_timeout_s:
-            why = self._start_problem() if not commit.clock_started else commit.missing()
+            # Started but no first step: the same diagnosis as a stall later on, and the load.
+            why = self._start_problem() if not commit.clock_started else commit.missing() + self._stall_reason(now)
+            overload = stall.overload_note(os.getloadavg()[0], len(os.sched_getaffinity(0)))
+            why += f"; {overload}" if overload else ""
             self._finish("timeout", EXIT_TIMEOUT, f"the graph did not start within "
                          f"{cfg.start_timeout_s:g} s: {why}")
         elif commit.committed > 0 and self.draining_since is None \

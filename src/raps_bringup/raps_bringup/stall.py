@@ -74,3 +74,14 @@ def diagnose(missing: Sequence[tuple[str, str]], processes: Mapping[str, Process
         else:
             clauses.append(f"{names} wait(s) for an input that did not arrive")
     return "; ".join(clauses)
+
+
+OVERLOAD_FACTOR = 4.0   # runnable tasks per CPU above which timings and best-effort delivery suffer
+
+
+def overload_note(load_average: float, cpus: int) -> str:
+    """A hint when the machine is far over its CPUs (start-up and delivery slow down), else ""."""
+    if cpus > 0 and load_average > OVERLOAD_FACTOR * cpus:
+        return (f"the machine is overloaded (load average {load_average:.0f} on {cpus} CPUs): fewer "
+                "vehicles, --composed (one process per vehicle) or --reliable")
+    return ""

@@ -171,3 +171,10 @@ def test_a_stall_names_the_node_that_owes_the_step_and_its_state():
     idle = stall.diagnose(missing[2:], processes, marks, 20.0, best_effort=True)
     assert idle == ("/v2/battery wait(s) for an input that did not arrive: with best-effort step topics "
                     "a lost message stops the graph; try --reliable")
+
+
+def test_an_overloaded_machine_is_named_with_what_to_do():
+    from raps_bringup import stall
+    assert stall.overload_note(3.0, 2) == ""
+    note = stall.overload_note(37.4, 2)
+    assert "load average 37 on 2 CPUs" in note and "--composed" in note and "fewer vehicles" in note
