@@ -22,13 +22,12 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
-import os
 import sys
 from pathlib import Path
 from typing import Any
 
 from raps_bringup import CommandError, discovery, fleet_file, graph_processes, mission_check, param_file, \
-    run_checks, run_inputs, run_report
+    run_checks, run_inputs, run_report, shutdown
 from raps_bringup.engine import EXIT_MISSION_INCOMPLETE, check_components, default_max_steps
 from raps_bringup.fleet_file import FleetVehicle
 from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, SideNode, run_graph
@@ -146,11 +145,7 @@ def main(args: argparse.Namespace) -> int:
               f"ROS domain {lease.domain_id}; bag {cfg.bag_dir}", file=info, flush=True)
         result = run_graph(cfg, lease=lease)
     status = _report(args, cfg, vehicles, result, out_dir)
-    if not result.teardown_finished:
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    return status
+    return shutdown.leave(status, result.teardown_finished)
 
 
 def _report(args: argparse.Namespace, cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], result: Any,

@@ -29,7 +29,7 @@ from raps_bringup import (CommandError, discovery, domain_lease, mission_check, 
 from raps_bringup.config import Config
 from raps_bringup.engine import (EXIT_MISSION_INCOMPLETE, check_components, default_max_steps,
                                  incomplete_message)
-from raps_bringup import graph_run
+from raps_bringup import graph_run, shutdown
 from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, run_graph
 from raps_controller.mission import Mission
 from raps_core import graph
@@ -127,12 +127,7 @@ def main(args: argparse.Namespace) -> int:
               f"ROS domain {lease.domain_id}", file=info, flush=True)
         result = run_graph(cfg, lease=lease)
     status = _report(args, cfg, plan, result, out_dir)
-    if not result.teardown_finished:
-        # DDS is stuck in this process: the interpreter's own shutdown would wait for it.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    return status
+    return shutdown.leave(status, result.teardown_finished)
 
 
 def _report(args: argparse.Namespace, cfg: GraphConfig, plan: RunPlan, result: Any, out_dir: Path) -> int:

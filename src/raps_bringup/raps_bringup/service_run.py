@@ -16,7 +16,6 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
-import os
 import sys
 import time
 from pathlib import Path
@@ -24,7 +23,7 @@ from typing import Any, Sequence
 
 import numpy as np
 
-from raps_bringup import CommandError, domain_lease, overrides, service_series
+from raps_bringup import CommandError, domain_lease, overrides, service_series, shutdown
 from raps_bringup.graph_run import DEFAULT_WINDOW, GraphConfig, RunResult, run_graph
 from raps_core import graph
 from raps_service import engine, node_parameters, service_kpi
@@ -116,12 +115,7 @@ def main(args: argparse.Namespace) -> int:
         print(f"raps run: {err}", file=sys.stderr)
         return 1
     status = _report(args, result, gcfg, runs, cfg, out_dir)
-    if not result.teardown_finished:
-        # DDS is stuck in this process: the interpreter's own shutdown would wait for it.
-        sys.stdout.flush()
-        sys.stderr.flush()
-        os._exit(status)
-    return status
+    return shutdown.leave(status, result.teardown_finished)
 
 
 def _report(args: argparse.Namespace, result: RunResult, gcfg: GraphConfig,

@@ -111,3 +111,13 @@ def bounded(action: Callable[[], None], timeout_s: float = TEARDOWN_TIMEOUT_S) -
     if errors:
         raise errors[0]
     return finished
+
+
+def leave(status: int, teardown_finished: bool) -> int:
+    """``status`` for the caller to return, or, when the DDS teardown did not return (a thread is stuck
+    in it and the interpreter's own shutdown would wait for it), the process ends here with it."""
+    if not teardown_finished:
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status

@@ -31,7 +31,7 @@ from raps_controller.mission import DEFAULT_MISSION, resolve_mission
 from raps_controller.supervisor import ABORTED, EnergySupervisor, SupervisorParams
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics
-from raps_lockstep.diagnostics import ERROR, OK, WARN, count_text
+from raps_lockstep.diagnostics import ERROR, OK, WARN
 from raps_lockstep.node import (Input, LockstepNode, ParameterError, main as lockstep_main, signal_input,
                                 signal_output)
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
@@ -40,7 +40,6 @@ from raps_plant.traction_drive import DriveParams
 from raps_plant.vehicle_dynamics import VehicleParams
 
 
-J_PER_KWH = 3.6e6
 LIVE_PARAMETER = "sim.live"
 TASK_COMMAND_TOPIC = "task/command"
 # As the task server publishes it (raps_fleet.task_server_node.COMMAND_QOS): the command in force
@@ -77,9 +76,7 @@ class SupervisorMonitor(diagnostics.Monitor):
 
     def __init__(self, dt_s: float) -> None:
         self.dt_s = dt_s
-        self.unserved_steps = 0          # since the last report
-        self.unserved_peak_w = 0.0
-        self.unserved_energy_j = 0.0     # since the start
+        self.unserved = diagnostics.UnservedPower(dt_s)
         self.genset_starts = 0
         self._genset_on = False
 
@@ -88,12 +85,7 @@ class SupervisorMonitor(diagnostics.Monitor):
         if genset_on and not self._genset_on:
             self.genset_starts += 1
         self._genset_on = genset_on
-        if inputs is not None:
-            unserved = inputs["pack"].unserved_power_w
-            if unserved > 0.0:
-                self.unserved_steps += 1
-                self.unserved_peak_w = max(self.unserved_peak_w, unserved)
-                self.unserved_energy_j += unserved * self.dt_s
+        self.unserved.observe(inputs)
 
     def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
                state: Any) -> None:
@@ -102,9 +94,7 @@ class SupervisorMonitor(diagnostics.Monitor):
         withheld = bool(getattr(state, "withheld", False))
         if outcome == "aborted":
             status.flag(ERROR, f"mission aborted: {phase.name}")
-        if self.unserved_steps:
-            status.flag(ERROR, f"unserved power for {count_text(self.unserved_steps, self.dt_s)}, "
-                               f"peak {self.unserved_peak_w:.0f} W")
+        self.unserved.flag(status)
         if withheld:
             status.flag(WARN, "traction withheld at the SOC floor (supervisor.soc_min)")
         if flow.genset_on:
@@ -124,9 +114,7 @@ class SupervisorMonitor(diagnostics.Monitor):
         status.value("traction_withheld", withheld)
         status.value("speed_reference_mps", flow.speed_reference_mps)
         status.value("soc_used", flow.soc_used)
-        status.value("unserved_power_w", inputs["pack"].unserved_power_w if inputs is not None else 0.0)
-        status.value("unserved_steps", self.unserved_steps)
-        status.value("unserved_energy_kwh", self.unserved_energy_j / J_PER_KWH)
+        self.unserved.values(status, inputs)
         task = getattr(state, "task", None)
         if task is not None:
             # Following a task (live mode): what it asks, and the charger's power into the bus.
@@ -134,8 +122,7 @@ class SupervisorMonitor(diagnostics.Monitor):
             status.value("task_id", task.task_id)
             status.value("task_step", task.step_index)
             status.value("charger_power_w", flow.charger_power_w)
-        self.unserved_steps = 0
-        self.unserved_peak_w = 0.0
+        self.unserved.reported()
 
 
 class EnergySupervisorNode(LockstepNode):

@@ -26,6 +26,7 @@ NS_PER_S = 1_000_000_000
 # Absolute: every vehicle's nodes report on one /diagnostics, told apart by name and hardware_id.
 TOPIC = "/" + graph.DIAGNOSTICS_TOPIC.lstrip("/")
 OK, WARN, ERROR = 0, 1, 2
+J_PER_KWH = 3.6e6
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
 
@@ -95,3 +96,38 @@ def step_status(name: str, t_ns: int, k: int, dt_s: float, level: int, message: 
 def count_text(count: int, dt_s: float) -> str:
     """``count`` steps as a duration, for a reason: "3 steps (0.3 s)"."""
     return f"{count} step{'s' if count != 1 else ''} ({count * dt_s:g} s)"
+
+
+class UnservedPower:
+    """The demand a supervisor's pack left unserved (its PackState input, one step behind): steps and
+    peak since the last report, energy since the start; for the supervisors' monitors."""
+
+    def __init__(self, dt_s: float) -> None:
+        self.dt_s = dt_s
+        self.steps = 0          # since the last report
+        self.peak_w = 0.0
+        self.energy_j = 0.0     # since the start
+
+    def observe(self, inputs: Mapping[str, Any] | None) -> None:
+        if inputs is not None:
+            unserved = inputs["pack"].unserved_power_w
+            if unserved > 0.0:
+                self.steps += 1
+                self.peak_w = max(self.peak_w, unserved)
+                self.energy_j += unserved * self.dt_s
+
+    def flag(self, status: "Status") -> None:
+        """ERROR when a demand went unserved since the last report."""
+        if self.steps:
+            status.flag(ERROR, f"unserved power for {count_text(self.steps, self.dt_s)}, "
+                               f"peak {self.peak_w:.0f} W")
+
+    def values(self, status: "Status", inputs: Mapping[str, Any] | None) -> None:
+        status.value("unserved_power_w", inputs["pack"].unserved_power_w if inputs is not None else 0.0)
+        status.value("unserved_steps", self.steps)
+        status.value("unserved_energy_kwh", self.energy_j / J_PER_KWH)
+
+    def reported(self) -> None:
+        """A report went out: the steps and the peak count from here."""
+        self.steps = 0
+        self.peak_w = 0.0

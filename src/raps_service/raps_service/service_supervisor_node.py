@@ -19,15 +19,12 @@ from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as 
 
 from raps_core import signals
 from raps_lockstep import diagnostics
-from raps_lockstep.diagnostics import ERROR, OK, count_text
+from raps_lockstep.diagnostics import OK
 from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.day_phase import PhasedSupervisor
 from raps_service.signals import PowertrainState, RapsCommand
-
-
-J_PER_KWH = 3.6e6
 
 
 class ServiceSupervisorMonitor(diagnostics.Monitor):
@@ -37,25 +34,16 @@ class ServiceSupervisorMonitor(diagnostics.Monitor):
 
     def __init__(self, dt_s: float) -> None:
         self.dt_s = dt_s
-        self.unserved_steps = 0          # since the last report
-        self.unserved_peak_w = 0.0
-        self.unserved_energy_j = 0.0     # since the start
+        self.unserved = diagnostics.UnservedPower(dt_s)
 
     def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
-        if inputs is not None:
-            unserved = inputs["pack"].unserved_power_w
-            if unserved > 0.0:
-                self.unserved_steps += 1
-                self.unserved_peak_w = max(self.unserved_peak_w, unserved)
-                self.unserved_energy_j += unserved * self.dt_s
+        self.unserved.observe(inputs)
 
     def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
                state: Any) -> None:
         command, flow, phase = results
         outcome = "completed" if phase.finished else "under way"
-        if self.unserved_steps:
-            status.flag(ERROR, f"unserved power for {count_text(self.unserved_steps, self.dt_s)}, "
-                               f"peak {self.unserved_peak_w:.0f} W")
+        self.unserved.flag(status)
         if command.charge_latched:
             status.flag(OK, "engine charging at low SOC (latched until the high threshold)")
         if phase.finished:
@@ -71,11 +59,8 @@ class ServiceSupervisorMonitor(diagnostics.Monitor):
         status.value("charge_latched", command.charge_latched)
         status.value("soc_used", command.soc_used)
         status.value("aux_power_w", flow.aux_power_w)
-        status.value("unserved_power_w", inputs["pack"].unserved_power_w if inputs is not None else 0.0)
-        status.value("unserved_steps", self.unserved_steps)
-        status.value("unserved_energy_kwh", self.unserved_energy_j / J_PER_KWH)
-        self.unserved_steps = 0
-        self.unserved_peak_w = 0.0
+        self.unserved.values(status, inputs)
+        self.unserved.reported()
 
 
 class ServiceSupervisorNode(LockstepNode):
