@@ -51,8 +51,9 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 
 NODE_NAME = "raps_orchestrator"
 TASK_COMMAND_TOPIC = "task/command"
+# Transient local: a subscription matched after the server's last change still gets the command in force.
 TASK_COMMAND_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                              depth=10, durability=DurabilityPolicy.VOLATILE)
+                              depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # What the task server offers (raps_fleet.task_server_node.COMMAND_QOS), as the bag records it.
 TASK_COMMAND_OFFER = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                                 depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -96,6 +97,7 @@ class Recorder(Node):
         writer.add_topic(graph.CLOCK_TOPIC, "rosgraph_msgs/msg/Clock", [CLOCK_QOS])
         self.links: dict[str, dict[str, int]] = {}   # node -> {"publisher /t": matched, ...}
         self.tap_subs = []
+        self.command_subs = []
         for v, ns in enumerate(cfg.namespaces):
             full_names = {}
             for topic in step_topics:
@@ -120,7 +122,8 @@ class Recorder(Node):
 
     def _record_task_commands(self, writer: BagWriter, ns: str) -> None:
         """Live mode: what the vehicle's task server asks of it, recorded as it comes (stamped with the
-        observation it answers); reliable volatile matches the server's latched publisher."""
+        observation it answers). The start gate waits for these subscriptions to match too: a command
+        published before would be missing from the bag."""
         topic = vehicle_topic(ns, TASK_COMMAND_TOPIC)
         writer.add_topic(topic, "raps_msgs/msg/TaskCommand", [TASK_COMMAND_OFFER])
 
@@ -128,7 +131,8 @@ class Recorder(Node):
             if self.outcome is None and self.commit.clock_started:
                 self._write_side(topic, data)
 
-        self.create_subscription(TaskCommand, topic, on_command, TASK_COMMAND_QOS, raw=True)
+        self.command_subs.append(self.create_subscription(TaskCommand, topic, on_command, TASK_COMMAND_QOS,
+                                                          raw=True))
 
     def _write_side(self, topic: str, data: bytes) -> None:
         try:
@@ -153,7 +157,8 @@ class Recorder(Node):
         """Why the graph may not start yet (empty once every step link is matched)."""
         reports = dict(self.links)
         reports[self.get_fully_qualified_name()] = {
-            f"subscription {sub.topic_name}": sub.get_publisher_count() for sub in self.tap_subs}
+            f"subscription {sub.topic_name}": sub.get_publisher_count()
+            for sub in (*self.tap_subs, *self.command_subs)}
         return unmatched_links(reports, self.node_names)
 
     def _start_when_linked(self) -> None:
