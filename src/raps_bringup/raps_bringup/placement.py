@@ -3,10 +3,10 @@
 - SCHED_BATCH, the policy for throughput work: a woken node waits for the running one to block
   instead of preempting it, so a node publishes its step's messages in one go and its peers take
   them in one go.
-- Placement (:func:`cpu_placement`): each vehicle's step loop on one CPU, the recorder and the leaf
-  nodes, which take batches, on another, so a message crosses CPUs once per batch instead of several
-  times a step. A child inherits the CPUs of the thread that starts it, so :func:`start_placed` sets
-  them before each start and no thread of a node ever runs elsewhere.
+- Placement (:func:`cpu_placement`): the recorder and the leaf nodes, which take batches, on one CPU,
+  the step-loop nodes spread so that every CPU carries about the same load. A child inherits the
+  CPUs of the thread that starts it, so :func:`start_placed` sets them before each start and no
+  thread of a node ever runs elsewhere.
 
 ``raps run --realtime`` keeps the normal policy and placement; ``--cpus`` chooses the CPUs placed on
 (README "Speed").
@@ -23,20 +23,40 @@ from raps_bringup.processes import NodeProcess
 Policy = tuple[int, Any]
 
 
+# Relative CPU per step, a step-loop node = 1 (raps bench's cpu_s of a graph run, docs/PERFORMANCE.md):
+# a leaf takes a quarter of that, the recorder half a loop node per vehicle it records.
+LEAF_LOAD = 0.25
+RECORDER_LOAD_PER_VEHICLE = 0.5
+
+
 def cpu_placement(n_vehicles: int, nodes: Sequence[NodeSpec], cpus: Sequence[int]
                   ) -> tuple[list[list[set[int]]], set[int]]:
     """CPUs of each vehicle's nodes (by vehicle, then node) and of the recorder, for a run flat out.
 
-    A vehicle's step loop (its non-leaf nodes) exchanges messages every step, the recorder and the
-    leaves take batches: so each vehicle's loop shares one CPU and the recorder and the leaves take
-    another, and a step crosses CPUs only once per batch. With one CPU everything shares it.
+    The recorder and the leaves, which take batches, share the last CPU. The step-loop nodes go one
+    by one to the CPU with the least load so far: a vehicle's loop nodes step in parallel (step k of
+    each needs only its peers' step k - 1), so a loop split over two CPUs steps faster than one on a
+    single CPU, although its messages cross CPUs every step. With one CPU everything shares it.
     """
     cpus = sorted(cpus)
     if len(cpus) < 2:
         return [[set(cpus) for _ in nodes] for _ in range(n_vehicles)], set(cpus)
-    recorder, loops = {cpus[-1]}, cpus[:-1]
-    return ([[recorder if spec.leaf else {loops[v % len(loops)]} for spec in nodes]
-             for v in range(n_vehicles)], recorder)
+    recorder = cpus[-1]
+    n_leaves = sum(spec.leaf for spec in nodes)
+    load = {cpu: 0.0 for cpu in cpus}
+    load[recorder] = n_vehicles * (RECORDER_LOAD_PER_VEHICLE + n_leaves * LEAF_LOAD)
+    placed: list[list[set[int]]] = []
+    for _ in range(n_vehicles):
+        vehicle = []
+        for spec in nodes:
+            if spec.leaf:
+                vehicle.append({recorder})
+                continue
+            cpu = min(cpus, key=lambda c: (load[c], c))
+            load[cpu] += 1.0
+            vehicle.append({cpu})
+        placed.append(vehicle)
+    return placed, {recorder}
 
 
 def start_placed(processes: Sequence[NodeProcess], node_cpus: Sequence[Sequence[set[int]]],

@@ -15,7 +15,7 @@ import dataclasses
 import math
 import operator
 import struct
-from typing import Any
+from typing import Any, Sequence
 
 from raps_core import signals
 
@@ -56,6 +56,7 @@ _KIND = {"double": "d", "float": "f", "boolean": "?", "octet": "B", "uint8": "B"
          "int64": "q", "string": "s", "sequence<float>": "F", "double[36]": "36d"}
 _SIZE = {"d": 8, "f": 4, "?": 1, "B": 1, "b": 1, "H": 2, "h": 2, "I": 4, "i": 4, "Q": 8, "q": 8}
 _U32 = struct.Struct("<I")
+_U8 = struct.Struct("<B")
 _STAMP = struct.Struct("<iI")
 
 
@@ -269,20 +270,32 @@ def encode_diagnostic_array(msg: Any) -> bytes:
     ``rclpy.serialization.serialize_message`` leaves stale bytes in the alignment padding of this
     string-heavy type, so two runs would record different bytes for the same values.
     """
-    frame, pos = _cdr_string(msg.header.frame_id, 8)
-    count, pos = _cdr_count(len(msg.status), pos)
-    parts = [_CDR_LE, _STAMP.pack(msg.header.stamp.sec, msg.header.stamp.nanosec), frame, count]
-    for status in msg.status:
-        parts.append(bytes(status.level) if isinstance(status.level, (bytes, bytearray))
-                     else struct.pack("<B", status.level))
+    stamp = msg.header.stamp
+    return encode_status_array(
+        stamp.sec * NS_PER_S + stamp.nanosec,
+        [(status.level[0] if isinstance(status.level, (bytes, bytearray)) else status.level, status.name,
+          status.message, status.hardware_id, [(pair.key, pair.value) for pair in status.values])
+         for status in msg.status], msg.header.frame_id)
+
+
+def encode_status_array(stamp_ns: int, statuses: Sequence[tuple[int, str, str, str, Sequence[tuple[str, str]]]],
+                        frame_id: str = "") -> bytes:
+    """diagnostic_msgs/DiagnosticArray CDR of ``statuses`` as (level, name, message, hardware_id,
+    [(key, value), ...]), stamped ``stamp_ns``, padding zeroed; no message objects (a node's status, every
+    diagnostics step)."""
+    frame, pos = _cdr_string(frame_id, 8)
+    count, pos = _cdr_count(len(statuses), pos)
+    parts = [_CDR_LE, _STAMP.pack(*divmod(stamp_ns, NS_PER_S)), frame, count]
+    for level, name, message, hardware_id, values in statuses:
+        parts.append(_U8.pack(level))
         pos += 1
-        for text in (status.name, status.message, status.hardware_id):
+        for text in (name, message, hardware_id):
             chunk, pos = _cdr_string(text, pos)
             parts.append(chunk)
-        chunk, pos = _cdr_count(len(status.values), pos)
+        chunk, pos = _cdr_count(len(values), pos)
         parts.append(chunk)
-        for pair in status.values:
-            for text in (pair.key, pair.value):
+        for pair in values:
+            for text in pair:
                 chunk, pos = _cdr_string(text, pos)
                 parts.append(chunk)
     return b"".join(parts)

@@ -18,9 +18,7 @@ from __future__ import annotations
 import math
 from typing import Any, Mapping, Sequence
 
-from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-
-from raps_core import graph, msg_objects
+from raps_core import cdr, graph
 
 NS_PER_S = 1_000_000_000
 # Absolute: every vehicle's nodes report on one /diagnostics, told apart by name and hardware_id.
@@ -80,17 +78,11 @@ class Monitor:
 
 
 def step_status(name: str, t_ns: int, k: int, dt_s: float, level: int, message: str,
-                values: Sequence[tuple[str, str]] = ()) -> DiagnosticArray:
-    """The status of node ``name`` (fully qualified, also its hardware_id) at step ``k``, ``t_ns``."""
-    array = DiagnosticArray()
-    msg_objects.set_stamp(array.header, t_ns)
-    status = DiagnosticStatus(level=bytes([level]), name=name, message=message, hardware_id=name)
-    status.values = [KeyValue(key="step", value=str(k)),
-                     KeyValue(key="sim_time_s", value=f"{t_ns / NS_PER_S:.3f}"),
-                     KeyValue(key="step_s", value=f"{dt_s:g}")]
-    status.values.extend(KeyValue(key=key, value=value) for key, value in values)
-    array.status = [status]
-    return array
+                values: Sequence[tuple[str, str]] = ()) -> bytes:
+    """The DiagnosticArray CDR of node ``name`` (fully qualified, also its hardware_id) at step ``k``,
+    ``t_ns``: one status, the step, sim time and step first, then ``values``."""
+    pairs = [("step", str(k)), ("sim_time_s", f"{t_ns / NS_PER_S:.3f}"), ("step_s", f"{dt_s:g}"), *values]
+    return cdr.encode_status_array(t_ns, [(level, name, message, name, pairs)])
 
 
 def count_text(count: int, dt_s: float) -> str:

@@ -9,7 +9,8 @@ clock it reports its links to the start gate (:mod:`raps_lockstep.links`).
 
 Step topics travel as CDR bytes (raw publish and subscribe, :mod:`raps_core.cdr`), in one of two QoS
 profiles by the parameter ``sim.best_effort`` (:mod:`raps_lockstep.qos`). With best effort, a step
-output nobody subscribes to is not published at all (the recorder gets it through the tap). A leaf
+output nobody subscribed to at the last diagnostics step is not published at all (the recorder gets
+it through the tap). A leaf
 (``raps_core.graph.NODE[name].leaf``) with ``sim.batched_inputs`` takes its inputs from its peers'
 ``record_tap`` batches instead of one subscription per input. Run alone, a node steps on any
 ``/clock`` publisher (best effort or reliable, volatile or transient local; ``sim.any_clock``, off
@@ -158,6 +159,8 @@ class LockstepNode(Node):
         self._tap = TapBuffer()
         self._step_pubs = tuple(self.create_publisher(out.msg_type, out.topic, step_qos)
                                 for out in self._step_outputs)
+        # Per output: published on DDS (with best effort, only while someone subscribes) or only tapped.
+        self._publishing = (True,) * len(self._step_pubs)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, diagnostics.TOPIC,
                                                       DIAGNOSTICS_QOS)
         self._tap_pub = self.create_publisher(RecordBatch, graph.RECORD_TAP_TOPIC, step_qos)
@@ -264,15 +267,18 @@ class LockstepNode(Node):
         if step.diagnostics:
             status = diagnostics.Status()
             self.monitor.report(status, results, step.inputs, self.state)
-            data = cdr.encode_diagnostic_array(diagnostics.step_status(
-                self._name, t_ns, step.k, self.dt_s, status.level,
-                status.message(self.monitor.ok_message), status.values))
+            data = diagnostics.step_status(self._name, t_ns, step.k, self.dt_s, status.level,
+                                           status.message(self.monitor.ok_message), status.values)
             self._diagnostics_pub.publish(data)
             tap.keep(DIAGNOSTICS_TOPIC, data)
-        lazy = self.best_effort
-        for out, pub in zip(self._step_outputs, self._step_pubs):
+            if self.best_effort:
+                # Who listens is looked up once a diagnostics period, not every step: the start gate
+                # has matched the graph's subscriptions before step 0, and a later listener (a user's
+                # echo) is served from the next period on.
+                self._publishing = tuple(pub.get_subscription_count() > 0 for pub in self._step_pubs)
+        for out, pub, publishing in zip(self._step_outputs, self._step_pubs, self._publishing):
             data = out.encode(results[out.pick], t_ns)
-            if not lazy or pub.get_subscription_count():
+            if publishing:
                 pub.publish(data)
             tap.keep(out.topic, data)
 
