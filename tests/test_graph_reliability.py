@@ -17,7 +17,7 @@ import pytest
 
 import graph_testing as gt
 import ros_helpers
-from raps_bringup import domain_lease, engine, shm_cleanup
+from raps_bringup import domain_lease, engine, graph_run, shm_cleanup
 
 NEVER_ENDS = """\
 mission:
@@ -103,10 +103,16 @@ def test_runs_on_one_domain_never_corrupt_each_other(tmp_path):
         assert clock.stdout.readline().strip() == "publishing"
         refused = ros_helpers.run(gt.raps_run_command("--mission", str(mission), "--out", str(out)),
                                   120.0, env=env)
-    assert refused.returncode == 2, refused.stderr
     assert f"another process publishes /clock on ROS domain {domain}" in refused.stderr
-    assert "no bag kept" in refused.stderr
-    assert not (out / "bag").exists()
+    if refused.returncode == graph_run.EXIT_FOREIGN_DURING_RUN:
+        # DDS discovery has no deadline: seen only after the first clock, the run stops at once,
+        # named, its bag kept; the run then goes to a directory of its own.
+        assert "stopped, the steps from now on would not be this run's own" in refused.stderr
+        out = tmp_path / "first_after_a_late_discovery"
+    else:
+        assert refused.returncode == graph_run.EXIT_FOREIGN_BEFORE_START, refused.stderr
+        assert "no bag kept" in refused.stderr
+        assert not (out / "bag").exists()
 
     commands = [gt.raps_run_command("--mission", str(mission), "--out", str(target), "--json")
                 for target in (out, tmp_path / "second")]
@@ -168,9 +174,6 @@ def test_sigterm_during_a_large_start_up_ends_within_15_s(tmp_path):
     assert not (out / "bag").exists() or (out / "bag" / "metadata.yaml").exists()
 
 
-# Not strict: passed in 41-74 s when written, failed twice in full-suite runs on a loaded 2-core machine
-# (the DDS teardown hit the shutdown watchdog); issue 11 stays open until it holds under load.
-@pytest.mark.xfail(reason="10 vehicles (51 processes) on 2 loaded cores: teardown hits the watchdog", strict=False)
 def test_ten_vehicles_start_and_run(tmp_path):
     """Item 7: the start gate opens for 10 vehicles (51 processes; LOCALHOST discovery reaches 32
     unless widened, raps_bringup.discovery)."""

@@ -11,6 +11,12 @@ leased ``ROS_DOMAIN_ID`` (:mod:`raps_bringup.domain_lease`). Limits of Fast DDS 
   localhost-only discovery through a Fast DDS XML profile with a larger range
   (:func:`localhost_profile`, ``SYSTEM_DEFAULT`` so that rmw_fastrtps applies it unchanged):
   10 vehicles (51 processes) then started and ran.
+- Shared memory: Fast DDS 2.14's shared-memory transport can deadlock a process for good on a
+  crowded machine (a port its watchdog marks as not answering is regenerated under a mutex that is
+  never released: eProsima/Fast-DDS#6485; seen here as a 10-vehicle run's node stuck in
+  ``SharedMemManager::Port::regenerate_port`` while creating its parameter services). A run of more
+  than :data:`LOCALHOST_PEERS` processes therefore talks UDP over localhost only (the profile without
+  shared memory, or ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``); one vehicle measured as fast either way.
 - Any range: one domain has 250 ports, two per participant from offset 10 (RTPS spec 9.6.1.1), so
   at most :data:`MAX_PARTICIPANTS` participants fit before their ports run into the next domain's.
 """
@@ -24,20 +30,17 @@ LOCALHOST_PEERS = 32          # rmw_fastrtps_shared_cpp participant.cpp, LOCALHO
 MAX_PARTICIPANTS = 120        # (250 ports - offset 10) / 2 ports per participant
 PEER_MARGIN = 8               # other processes on the domain (a user's `ros2 topic echo`)
 RANGE_ENV = "ROS_AUTOMATIC_DISCOVERY_RANGE"
+TRANSPORTS_ENV = "FASTDDS_BUILTIN_TRANSPORTS"
 PROFILE_ENVS = ("FASTRTPS_DEFAULT_PROFILES_FILE", "FASTDDS_DEFAULT_PROFILES_FILE")
 PROFILE_NAME = "fastdds_localhost.xml"
 
 _PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
 <!-- Written by raps run (raps_bringup.discovery): ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST as
-     rmw_fastrtps sets it up (shared memory + UDP, no multicast, localhost as the initial peer),
-     with room for {peers} participants instead of 32. -->
+     rmw_fastrtps sets it up (UDP, no multicast, localhost as the initial peer), with room for
+     {peers} participants instead of 32, and without shared memory (see raps_bringup.discovery). -->
 <dds xmlns="http://www.eprosima.com/XMLSchemas/fastRTPS_Profiles">
   <profiles>
     <transport_descriptors>
-      <transport_descriptor>
-        <transport_id>raps_shm</transport_id>
-        <type>SHM</type>
-      </transport_descriptor>
       <transport_descriptor>
         <transport_id>raps_udp_localhost</transport_id>
         <type>UDPv4</type>
@@ -47,7 +50,6 @@ _PROFILE = """<?xml version="1.0" encoding="UTF-8"?>
     <participant profile_name="raps_localhost" is_default_profile="true">
       <rtps>
         <userTransports>
-          <transport_id>raps_shm</transport_id>
           <transport_id>raps_udp_localhost</transport_id>
         </userTransports>
         <useBuiltinTransports>false</useBuiltinTransports>
@@ -106,10 +108,14 @@ def run_environment(domain_id: int, participants: int, profile_dir: Path,
                     environ: Mapping[str, str] | None = None) -> dict[str, str]:
     """The variables every process of the run gets: its domain, and the discovery settings that
     reach ``participants`` processes (ValueError when they cannot, :func:`needs_profile`)."""
+    environ = os.environ if environ is None else environ
     env = {"ROS_DOMAIN_ID": str(domain_id)}
     if needs_profile(participants, environ):
         path = localhost_profile(profile_dir, participants + PEER_MARGIN)
         env.update({RANGE_ENV: "SYSTEM_DEFAULT", "ROS_LOCALHOST_ONLY": "0", PROFILE_ENVS[0]: str(path)})
+    elif participants > LOCALHOST_PEERS and not any(environ.get(name)
+                                                    for name in (TRANSPORTS_ENV, *PROFILE_ENVS)):
+        env[TRANSPORTS_ENV] = "UDPv4"   # no shared memory in a large run (module docstring)
     return env
 
 

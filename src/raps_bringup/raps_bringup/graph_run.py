@@ -50,8 +50,10 @@ EXIT_SIGNAL_BASE = 128
 POLL_PERIOD_S = 0.1
 START_TIMEOUT_S = 60.0
 # The first clock waits at least this long after the orchestrator joined the domain, so that a foreign
-# graph already there (a /clock, nodes of our names) has been discovered and the run refuses it.
-FOREIGN_DISCOVERY_S = 3.0
+# graph already there (a /clock, nodes of our names) has been discovered and the run refuses it. A
+# participant that missed the new one's initial announcements answers only with its periodic one
+# (Fast DDS's announcement period, 3 s by default); then come the endpoints: 3 s left some unseen.
+FOREIGN_DISCOVERY_S = 4.0
 STALL_TIMEOUT_S = 20.0
 DRAIN_TIMEOUT_S = 2.0
 DEFAULT_WINDOW = 64

@@ -45,7 +45,7 @@ from raps_bringup.step_commit import NS_PER_S, StepCommitter
 from raps_core import cdr, graph, signals
 from raps_lockstep import diagnostics
 from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_QOS, DIAGNOSTICS_QOS, LINKS_QOS, LINKS_TOPIC,
-                               STEP_QOS)
+                               STEP_QOS, TAP_QOS)
 from raps_msgs.msg import MissionPhase, RecordBatch, TaskCommand
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,7 +111,8 @@ class Recorder(Node):
                                  [DIAGNOSTICS_QOS] * (len(cfg.nodes) * len(cfg.namespaces)))
             self.tap_subs.append(self.create_subscription(
                 RecordBatch, vehicle_topic(ns, graph.RECORD_TAP_TOPIC),
-                functools.partial(self._on_batch, v, full_names), step_qos, raw=True))
+                functools.partial(self._on_batch, v, full_names), TAP_QOS if cfg.best_effort else step_qos,
+                raw=True))
             self.create_subscription(DiagnosticArray, vehicle_topic(ns, LINKS_TOPIC), self._on_links,
                                      LINKS_QOS)
             if cfg.live:
@@ -283,7 +284,8 @@ class Recorder(Node):
         if commit.committed == 0 and now - commit.created_at > cfg.start_timeout_s:
             # Started but no first step: the same diagnosis as a stall later on, and the load.
             why = self._start_problem() if not commit.clock_started else commit.missing() + self._stall_reason(now)
-            overload = stall.overload_note(os.getloadavg()[0], len(os.sched_getaffinity(0)))
+            # The machine's CPUs: the load average is the machine's, and this process is pinned to one.
+            overload = stall.overload_note(os.getloadavg()[0], os.cpu_count() or 1)
             why += f"; {overload}" if overload else ""
             self._finish("timeout", EXIT_TIMEOUT, f"the graph did not start within "
                          f"{cfg.start_timeout_s:g} s: {why}")

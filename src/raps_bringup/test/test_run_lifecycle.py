@@ -132,14 +132,20 @@ def test_the_files_a_process_holds_are_seen(tmp_path):
 
 
 def test_discovery_reaches_every_process_of_a_large_run(tmp_path):
-    """Item 7: LOCALHOST discovery reaches 32 processes; a larger run gets a profile that reaches all."""
+    """Item 7: LOCALHOST discovery reaches 32 processes; a larger run gets a profile that reaches all.
+    A run of more than 32 processes goes without shared memory (Fast DDS 2.14's can deadlock there)."""
     localhost = {"ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
     assert discovery.run_environment(7, 32, tmp_path, localhost) == {"ROS_DOMAIN_ID": "7"}
-    assert discovery.run_environment(7, 51, tmp_path, {}) == {"ROS_DOMAIN_ID": "7"}   # multicast
+    assert discovery.run_environment(7, 32, tmp_path, {}) == {"ROS_DOMAIN_ID": "7"}
+    assert discovery.run_environment(7, 51, tmp_path, {}) == {   # multicast discovery, UDP only
+        "ROS_DOMAIN_ID": "7", "FASTDDS_BUILTIN_TRANSPORTS": "UDPv4"}
+    assert discovery.run_environment(7, 51, tmp_path, {"FASTDDS_BUILTIN_TRANSPORTS": "SHM"}) == {
+        "ROS_DOMAIN_ID": "7"}   # the user's choice stands
     env = discovery.run_environment(7, 51, tmp_path, localhost)
     assert env["ROS_AUTOMATIC_DISCOVERY_RANGE"] == "SYSTEM_DEFAULT"
     profile = Path(env["FASTRTPS_DEFAULT_PROFILES_FILE"]).read_text()
     assert "<maxInitialPeersRange>59</maxInitialPeersRange>" in profile and "127.0.0.1" in profile
+    assert "<type>SHM</type>" not in profile and "<type>UDPv4</type>" in profile
     with pytest.raises(ValueError, match="FASTRTPS_DEFAULT_PROFILES_FILE is set"):
         discovery.run_environment(7, 51, tmp_path, {**localhost, "FASTRTPS_DEFAULT_PROFILES_FILE": "x.xml"})
     with pytest.raises(ValueError, match="more than the 120 one ROS domain has ports for"):

@@ -2,7 +2,10 @@
 
 Step topics: published RELIABLE + TRANSIENT_LOCAL (``STEP_QOS``) by a node run alone and under ``raps
 run --realtime``/``--reliable``, which any subscriber matches and a late one still gets the history;
-BEST_EFFORT + VOLATILE (``BEST_EFFORT_STEP_QOS``) under ``raps run`` flat out, behind the start gate.
+BEST_EFFORT + VOLATILE (``BEST_EFFORT_STEP_QOS``) under ``raps run`` flat out, behind the start gate;
+there the recording-tap batches (``record_tap``, a node's steps for the recorder and the batched leaf)
+go RELIABLE + VOLATILE (``TAP_QOS``): a batch lost on a crowded machine would hold the recorder
+for good, and a batch comes only every few steps.
 Both keep the last 100 messages: the orchestrator's clock window plus one recording-tap batch must
 fit in that history (``raps_core.graph.MAX_WINDOW``).
 
@@ -28,6 +31,8 @@ STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPol
 BEST_EFFORT_STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
                                   history=HistoryPolicy.KEEP_LAST, depth=STEP_QOS.depth,
                                   durability=DurabilityPolicy.VOLATILE)
+TAP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
+                     depth=STEP_QOS.depth, durability=DurabilityPolicy.VOLATILE)
 STEP_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                             depth=STEP_QOS.depth, durability=DurabilityPolicy.VOLATILE)
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
