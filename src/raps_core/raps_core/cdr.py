@@ -278,11 +278,13 @@ def encode_diagnostic_array(msg: Any) -> bytes:
          for status in msg.status], msg.header.frame_id)
 
 
-def encode_status_array(stamp_ns: int, statuses: Sequence[tuple[int, str, str, str, Sequence[tuple[str, str]]]],
-                        frame_id: str = "") -> bytes:
-    """diagnostic_msgs/DiagnosticArray CDR of ``statuses`` as (level, name, message, hardware_id,
-    [(key, value), ...]), stamped ``stamp_ns``, padding zeroed; no message objects (a node's status, every
-    diagnostics step)."""
+# One diagnostic_msgs/DiagnosticStatus: level, name, message, hardware_id, [(key, value), ...].
+StatusTuple = tuple[int, str, str, str, Sequence[tuple[str, str]]]
+
+
+def encode_status_array(stamp_ns: int, statuses: Sequence[StatusTuple], frame_id: str = "") -> bytes:
+    """diagnostic_msgs/DiagnosticArray CDR of ``statuses``, stamped ``stamp_ns``, padding zeroed, without
+    message objects (a node's status, every diagnostics step)."""
     frame, pos = _cdr_string(frame_id, 8)
     count, pos = _cdr_count(len(statuses), pos)
     parts = [_CDR_LE, _STAMP.pack(*divmod(stamp_ns, NS_PER_S)), frame, count]

@@ -10,10 +10,9 @@ clock it reports its links to the start gate (:mod:`raps_lockstep.links`).
 Step topics travel as CDR bytes (raw publish and subscribe, :mod:`raps_core.cdr`), in one of two QoS
 profiles by the parameter ``sim.best_effort`` (:mod:`raps_lockstep.qos`). With best effort, a step
 output nobody subscribed to at the last diagnostics step is not published at all (the recorder gets
-it through the tap). A leaf
-(``raps_core.graph.NODE[name].leaf``) with ``sim.batched_inputs`` takes its inputs from its peers'
-``record_tap`` batches instead of one subscription per input. Run alone, a node steps on any
-``/clock`` publisher (best effort or reliable, volatile or transient local; ``sim.any_clock``, off
+it through the tap). A leaf (``raps_core.graph.NODE[name].leaf``) with ``sim.batched_inputs`` takes its
+inputs from its peers' ``record_tap`` batches instead of one subscription per input. Run alone, a node
+steps on any ``/clock`` publisher (best effort or reliable, volatile or transient local; ``sim.any_clock``, off
 under ``raps run``, whose nodes step on the orchestrator's clock only) and on inputs from publishers
 with the default QoS; it logs what it steps on at start-up and, while it waits, what it waits for
 (:mod:`raps_lockstep.waiting`).
@@ -164,12 +163,12 @@ class LockstepNode(Node):
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, diagnostics.TOPIC,
                                                       DIAGNOSTICS_QOS)
         tap_qos = TAP_QOS if self.best_effort else step_qos
+        tap_input_qos = TAP_QOS if self.best_effort else input_qos
         self._tap_pub = self.create_publisher(RecordBatch, graph.RECORD_TAP_TOPIC, tap_qos)
         self._step_subs: tuple[Subscription, ...]
         if batched:
             self._step_subs = (self.create_subscription(
-                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, TAP_QOS if self.best_effort else input_qos,
-                raw=True),)
+                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, tap_input_qos, raw=True),)
         else:
             self._step_subs = tuple(
                 self.create_subscription(inp.msg_type, inp.topic,
@@ -180,8 +179,7 @@ class LockstepNode(Node):
                       for qos in clock_qos]
         self._links: LinkReports | None = LinkReports(self, self._step_pubs + (self._tap_pub,),
                                                       self._step_subs)
-        self._report_startup(clock_subs[0].topic_name, clock_qos, input_qos,
-                             TAP_QOS if self.best_effort else input_qos, batched)
+        self._report_startup(clock_subs[0].topic_name, clock_qos, input_qos, tap_input_qos, batched)
 
     def _report_startup(self, clock_topic: str, clock_qos: Sequence[Any], input_qos: Any, tap_qos: Any,
                         batched: bool) -> None:
