@@ -41,10 +41,10 @@ import math
 from typing import Any, Mapping
 
 import numpy as np
+from raps_core.units import J_PER_KWH
 
 LOG = logging.getLogger("raps.kpi")
 
-J_PER_KWH = 3.6e6
 # 4 % of the 25 kW rated motor: steady 9 km/h on the flat needs only ~1.7 kW at the wheel (the
 # seed's 86.7 % was measured there), so a 10 %-of-rated floor would exclude every steady sample.
 MIN_PROPULSION_POWER_W = 1000.0

@@ -27,8 +27,8 @@ import math
 from typing import Any, Mapping
 
 import numpy as np
+from raps_core.units import J_PER_KWH
 
-J_PER_KWH = 3.6e6
 COMPLETION_TOLERANCE_M = 2.0      # raps_controller.supervisor.LEG_MIN_M
 KIND_TRACTION = 1                 # raps_core.signals.MissionPhase.KIND_TRACTION
 KIND_DONE = 4                     # raps_core.signals.MissionPhase.KIND_DONE

@@ -30,11 +30,11 @@ from raps_lockstep.diagnostics import ERROR, OK, WARN, count_text
 from raps_lockstep.node import (LockstepNode, Output, ParameterError, main as lockstep_main, signal_input,
                                 signal_output)
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
+from raps_core.units import J_PER_KWH
 
 # The supervisor's thresholds the status uses (APLA100-E supervisor, raps_controller.supervisor).
 SOC_WARN_PARAMETER = "supervisor.soc_low"
 SOC_ERROR_PARAMETER = "supervisor.soc_min"
-J_PER_KWH = 3.6e6
 
 
 class BatteryMonitor(diagnostics.Monitor):

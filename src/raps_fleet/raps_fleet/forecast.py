@@ -36,8 +36,8 @@ from raps_plant.traction_drive import DriveParams, TractionDrive
 from raps_plant.vehicle_dynamics import TrackParams, VehicleDynamics, VehicleParams
 
 from raps_fleet.chargers import Charger
+from raps_core.units import J_PER_KWH
 
-J_PER_KWH = 3.6e6
 # Samples of the acceleration and braking phases (midpoint rule in time); the force varies smoothly
 # there, 24 points integrate it to well under 0.1 % of the phase's energy.
 _RAMP_SAMPLES = 24

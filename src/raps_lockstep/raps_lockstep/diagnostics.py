@@ -19,12 +19,12 @@ import math
 from typing import Any, Mapping, Sequence
 
 from raps_core import cdr, graph
+from raps_core.units import J_PER_KWH
 
 NS_PER_S = 1_000_000_000
 # Absolute: every vehicle's nodes report on one /diagnostics, told apart by name and hardware_id.
 TOPIC = "/" + graph.DIAGNOSTICS_TOPIC.lstrip("/")
 OK, WARN, ERROR = 0, 1, 2
-J_PER_KWH = 3.6e6
 LEVEL_NAMES = {OK: "OK", WARN: "WARN", ERROR: "ERROR"}
 
 

@@ -25,9 +25,9 @@ from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import ERROR, OK, WARN, count_text
 from raps_lockstep.node import LockstepNode, signal_input, signal_output, main as lockstep_main
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
+from raps_core.units import J_PER_KWH
 
 STATUS_SECTION = "diagnostics.braking_chopper"
-J_PER_KWH = 3.6e6
 
 
 @dataclass(frozen=True)

@@ -26,9 +26,9 @@ from raps_service.five_year import assess, plug_in_energy_kwh
 from raps_service.powertrain import LOSS_FIELDS
 from raps_service.service_day import DaySchedule
 from raps_service.signals import GEN_CHARGE, GEN_REGEN
+from raps_core.units import J_PER_KWH
 
 LOG = logging.getLogger("raps.service_kpi")
-J_PER_KWH = 3.6e6
 BALANCE_TOLERANCE = 1e-3
 
 REQUIRED_KEYS = ("fuel_kg", "baseline_fuel_kg", "fuel_saved_kg", "co2_kg", "co2_saved_kg", "idle_hours_avoided",

@@ -26,8 +26,8 @@ import numpy as np
 import yaml
 
 from raps_study.vehicles import MISSION_GRADIENT, STEP, RunSpec, VehicleAdapter, raw_config
+from raps_core.units import J_PER_KWH
 
-J_PER_KWH = 3.6e6
 # The design rules by the component they judge: the leading words of raps_analysis.sizing's warning
 # lines. The resistor's rule (V²/R at the bus voltage against the braking peak) is apart from the
 # chopper's current and voltage ratings, as a study varies the resistance.
