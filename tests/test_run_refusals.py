@@ -159,6 +159,16 @@ def test_graph_only_options_are_refused_by_the_inprocess_engine(capsys, tmp_path
     _one_line_error(code, err, "--vehicles, --reliable, --domain-id: node-graph option(s)")
 
 
+@pytest.mark.parametrize("args, parts", [
+    (["--composed", "vehicle"], ["--composed does not apply to a service vehicle"]),
+    (["--step-s", "0.1"], ["--step-s does not apply to a service vehicle"]),
+])
+def test_options_a_service_vehicle_cannot_take_are_one_line(capsys, tmp_path, args, parts):
+    code, out, err = _raps(capsys, "run", "--vehicle", "service_van", "--out", str(tmp_path / "run"), *args)
+    _one_line_error(code, err, *parts)
+    assert not (tmp_path / "run").exists() and out == ""
+
+
 def test_a_recording_in_out_is_never_overwritten(capsys, tmp_path):
     (tmp_path / "run" / "bag").mkdir(parents=True)
     (tmp_path / "run" / "bag" / "metadata.yaml").write_text("x")

@@ -86,6 +86,9 @@ def main(args: argparse.Namespace) -> int:
         if getattr(args, option, None) is not None:
             raise CommandError(f"{name} does not apply to a service vehicle: its day is the configuration's "
                                "day section at its sim.step_s (the drive cycle's own 1 s)")
+    if getattr(args, "composed", None) is not None:
+        raise CommandError("--composed does not apply to a service vehicle: its graph runs a process per "
+                           "node (composed containers hold the APLA100-E's nodes)")
     source = getattr(args, "config", None) or getattr(args, "vehicle", None) or "service_van"
     try:
         cfg = load_config(source, overrides.from_args(args, initial_soc=overrides.SERVICE_INITIAL_SOC))
