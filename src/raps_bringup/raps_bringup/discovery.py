@@ -16,7 +16,7 @@ leased ``ROS_DOMAIN_ID`` (:mod:`raps_bringup.domain_lease`). Limits of Fast DDS 
   never released: eProsima/Fast-DDS#6485; seen here as a 10-vehicle run's node stuck in
   ``SharedMemManager::Port::regenerate_port`` while creating its parameter services). A run of more
   than :data:`LOCALHOST_PEERS` processes therefore talks UDP over localhost only (the profile without
-  shared memory, or ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``); one vehicle measured as fast either way.
+  shared memory, or ``FASTDDS_BUILTIN_TRANSPORTS=UDPv4``; speed: docs/PERFORMANCE.md).
 - Any range: one domain has 250 ports, two per participant from offset 10 (RTPS spec 9.6.1.1), so
   at most :data:`MAX_PARTICIPANTS` participants fit before their ports run into the next domain's.
 """
