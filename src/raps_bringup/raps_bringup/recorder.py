@@ -45,7 +45,7 @@ from raps_bringup.step_commit import NS_PER_S, StepCommitter
 from raps_core import cdr, graph, signals
 from raps_lockstep import diagnostics
 from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_QOS, DIAGNOSTICS_QOS, LINKS_QOS, LINKS_TOPIC,
-                               STEP_QOS, TAP_QOS)
+                               STEP_QOS, tap_qos)
 from raps_msgs.msg import MissionPhase, RecordBatch, TaskCommand
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
@@ -111,8 +111,7 @@ class Recorder(Node):
                                  [DIAGNOSTICS_QOS] * (len(cfg.nodes) * len(cfg.namespaces)))
             self.tap_subs.append(self.create_subscription(
                 RecordBatch, vehicle_topic(ns, graph.RECORD_TAP_TOPIC),
-                functools.partial(self._on_batch, v, full_names), TAP_QOS if cfg.best_effort else step_qos,
-                raw=True))
+                functools.partial(self._on_batch, v, full_names), tap_qos(cfg.best_effort), raw=True))
             self.create_subscription(DiagnosticArray, vehicle_topic(ns, LINKS_TOPIC), self._on_links,
                                      LINKS_QOS)
             if cfg.live:

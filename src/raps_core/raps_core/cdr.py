@@ -264,27 +264,17 @@ def encode_battery_state(pack: signals.PackState, stamp_ns: int, *, ros_current_
          float(pack.soc_estimated), status, _HEALTH_UNKNOWN, _TECHNOLOGY_LIFE, True, [], [], "", ""])
 
 
-def encode_diagnostic_array(msg: Any) -> bytes:
-    """diagnostic_msgs/DiagnosticArray CDR from a message object, padding zeroed.
-
-    ``rclpy.serialization.serialize_message`` leaves stale bytes in the alignment padding of this
-    string-heavy type, so two runs would record different bytes for the same values.
-    """
-    stamp = msg.header.stamp
-    return encode_status_array(
-        stamp.sec * NS_PER_S + stamp.nanosec,
-        [(status.level[0] if isinstance(status.level, (bytes, bytearray)) else status.level, status.name,
-          status.message, status.hardware_id, [(pair.key, pair.value) for pair in status.values])
-         for status in msg.status], msg.header.frame_id)
-
-
 # One diagnostic_msgs/DiagnosticStatus: level, name, message, hardware_id, [(key, value), ...].
 StatusTuple = tuple[int, str, str, str, Sequence[tuple[str, str]]]
 
 
 def encode_status_array(stamp_ns: int, statuses: Sequence[StatusTuple], frame_id: str = "") -> bytes:
     """diagnostic_msgs/DiagnosticArray CDR of ``statuses``, stamped ``stamp_ns``, padding zeroed, without
-    message objects (a node's status, every diagnostics step)."""
+    message objects (a node's status, every diagnostics step).
+
+    ``rclpy.serialization.serialize_message`` leaves stale bytes in the alignment padding of this
+    string-heavy type, so two runs would record different bytes for the same values.
+    """
     frame, pos = _cdr_string(frame_id, 8)
     count, pos = _cdr_count(len(statuses), pos)
     parts = [_CDR_LE, _STAMP.pack(*divmod(stamp_ns, NS_PER_S)), frame, count]

@@ -125,6 +125,15 @@ def test_record_batch_rejects_inconsistent_sizes():
         cdr.decode_record_batch(bytes(data))
 
 
+def _encode_array(msg) -> bytes:
+    """A DiagnosticArray message object through the tuple encoder the nodes use."""
+    stamp = msg.header.stamp
+    return cdr.encode_status_array(
+        stamp.sec * cdr.NS_PER_S + stamp.nanosec,
+        [(s.level[0] if isinstance(s.level, (bytes, bytearray)) else s.level, s.name, s.message, s.hardware_id,
+          [(pair.key, pair.value) for pair in s.values]) for s in msg.status], msg.header.frame_id)
+
+
 def test_diagnostic_array_codec_matches_rclpy_with_zero_padding():
     from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
     array = DiagnosticArray()
@@ -135,11 +144,10 @@ def test_diagnostic_array_codec_matches_rclpy_with_zero_padding():
         status.values = [KeyValue(key="k" * j, value="v" * (i + j)) for j in range(i + 1)]
         array.status.append(status)
     for msg in (array, DiagnosticArray()):
-        data = cdr.encode_diagnostic_array(msg)
+        data = _encode_array(msg)
         assert len(data) == len(serialize(msg))
         assert deserialize(data, DiagnosticArray) == msg
-    assert cdr.encode_diagnostic_array(array) == cdr.encode_diagnostic_array(deserialize(
-        cdr.encode_diagnostic_array(array), DiagnosticArray))
+    assert _encode_array(array) == _encode_array(deserialize(_encode_array(array), DiagnosticArray))
 
 
 @pytest.mark.parametrize("msg_cls, signal", CASES, ids=lambda c: getattr(c, "__name__", ""))

@@ -46,7 +46,7 @@ from raps_lockstep.links import LinkReports
 # The QoS names stay importable from here for the tools and tests that take them from the node module.
 from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_ANY_QOS, CLOCK_QOS,  # noqa: F401
                                DIAGNOSTICS_QOS, LINKS_QOS, LINKS_TOPIC, STEP_INPUT_QOS, STEP_QOS,
-                               TAP_QOS, TAP_STEPS, describe)
+                               TAP_QOS, TAP_STEPS, describe, tap_qos)
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 from raps_lockstep.scheduler import Action, Step, StepScheduler
 from raps_lockstep.tap import TapBuffer
@@ -162,13 +162,12 @@ class LockstepNode(Node):
         self._publishing = (True,) * len(self._step_pubs)
         self._diagnostics_pub = self.create_publisher(DiagnosticArray, diagnostics.TOPIC,
                                                       DIAGNOSTICS_QOS)
-        tap_qos = TAP_QOS if self.best_effort else step_qos
-        tap_input_qos = TAP_QOS if self.best_effort else input_qos
-        self._tap_pub = self.create_publisher(RecordBatch, graph.RECORD_TAP_TOPIC, tap_qos)
+        self._tap_pub = self.create_publisher(RecordBatch, graph.RECORD_TAP_TOPIC,
+                                              tap_qos(self.best_effort))
         self._step_subs: tuple[Subscription, ...]
         if batched:
             self._step_subs = (self.create_subscription(
-                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, tap_input_qos, raw=True),)
+                RecordBatch, graph.RECORD_TAP_TOPIC, self._on_tap, TAP_QOS, raw=True),)
         else:
             self._step_subs = tuple(
                 self.create_subscription(inp.msg_type, inp.topic,
@@ -179,15 +178,15 @@ class LockstepNode(Node):
                       for qos in clock_qos]
         self._links: LinkReports | None = LinkReports(self, self._step_pubs + (self._tap_pub,),
                                                       self._step_subs)
-        self._report_startup(clock_subs[0].topic_name, clock_qos, input_qos, tap_input_qos, batched)
+        self._report_startup(clock_subs[0].topic_name, clock_qos, input_qos, batched)
 
-    def _report_startup(self, clock_topic: str, clock_qos: Sequence[Any], input_qos: Any, tap_qos: Any,
+    def _report_startup(self, clock_topic: str, clock_qos: Sequence[Any], input_qos: Any,
                         batched: bool) -> None:
         """Log what the node steps on, and from now on, every few seconds while it waits, for what."""
         qos = describe(input_qos)
         topics = {inp.keyword: f"{self.resolve_topic_name(inp.topic)} "
                                f"({_type_name(inp.msg_type)}, {qos})" for inp in self._step_inputs}
-        batches = (f"{self.resolve_topic_name(graph.RECORD_TAP_TOPIC)} ({describe(tap_qos)})" if batched
+        batches = (f"{self.resolve_topic_name(graph.RECORD_TAP_TOPIC)} ({describe(TAP_QOS)})" if batched
                    else None)
         self.get_logger().info(startup_text(
             clock_topic, [describe(qos) for qos in clock_qos],

@@ -31,15 +31,22 @@ STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPol
 BEST_EFFORT_STEP_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT,
                                   history=HistoryPolicy.KEEP_LAST, depth=STEP_QOS.depth,
                                   durability=DurabilityPolicy.VOLATILE)
-TAP_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
-                     depth=STEP_QOS.depth, durability=DurabilityPolicy.VOLATILE)
 STEP_INPUT_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                             depth=STEP_QOS.depth, durability=DurabilityPolicy.VOLATILE)
+# Reliable volatile, as a reliable run's step inputs: matches either kind of tap publisher.
+TAP_QOS = STEP_INPUT_QOS
 CLOCK_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=10, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 CLOCK_ANY_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST,
                            depth=10, durability=DurabilityPolicy.VOLATILE)
 DIAGNOSTICS_QOS = CLOCK_QOS
+
+
+def tap_qos(best_effort: bool) -> QoSProfile:
+    """What ``record_tap`` is published and recorded with (``sim.best_effort``)."""
+    return TAP_QOS if best_effort else STEP_QOS
+
+
 LINKS_QOS = QoSProfile(reliability=ReliabilityPolicy.RELIABLE, history=HistoryPolicy.KEEP_LAST,
                        depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL)
 # Start-gate reports: every node's matched peers per step link, latched until the first clock.
