@@ -50,6 +50,7 @@ from raps_fleet.task_manager import TaskManager
 from raps_fleet.task_messages import command_to_msg, feedback_to_msg, result_to_msg, seconds, task_from_goal
 from raps_fleet.tasks import (OUTCOME_CANCELLED, OUTCOME_COMPLETED, OUTCOME_REFUSED, Observation, TaskParams,
                               TaskResult)
+from raps_fleet.spinning import shutdown_when_idle
 from raps_fleet.track_map import TrackMap, TrackMapParams
 
 OBSERVATION_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -268,7 +269,9 @@ def main(args: list[str] | None = None) -> int:
         if rclpy.ok():
             raise
     finally:
-        executor.shutdown()
-        node.destroy_node()
+        try:
+            shutdown_when_idle(executor)
+        finally:
+            node.destroy_node()
         rclpy.try_shutdown()
     return 0
