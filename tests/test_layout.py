@@ -32,7 +32,7 @@ ALLOWED = {
     "raps_service": {"raps_core", "raps_lockstep", "raps_msgs", "raps_plant", "raps_bms", "raps_analysis"},
 }
 # ROS-side modules of a package that is otherwise ROS-free (its nodes end in NODE_SUFFIX).
-ROS_MODULES = {"raps_fleet": {"task_messages"}}
+ROS_MODULES = {"raps_fleet": {"task_messages", "spinning"}}
 
 
 def modules_of(package: str) -> list[Path]:
