@@ -1,11 +1,14 @@
-"""`raps analyze` (raps_bringup.analyze_cmd) on a faked bag reader: JSON, damaged and unreadable bags.
+"""`raps analyze` (raps_bringup.analyze_cmd): JSON, damaged and unreadable bags, a bag of an older layout.
 
-The series is a short in-process engine run; the bag reader is replaced by one returning it.
+The series is a short in-process engine run, the bag reader replaced by one returning it; the
+older bag is raps_bag's fixture, read for real.
 """
 from __future__ import annotations
 
 import argparse
 import json
+import re
+from pathlib import Path
 
 import pytest
 
@@ -14,6 +17,7 @@ from raps_bag import bag_reader
 from raps_bringup import analyze_cmd, engine
 
 STEP_S = 0.25
+OLD_BAG = Path(__file__).resolve().parents[1] / "src" / "raps_bag" / "test" / "fixtures" / "bag_f219bcc"
 
 
 @pytest.fixture(scope="module")
@@ -130,3 +134,20 @@ def test_a_fifo_as_reference_or_config_does_not_block(tmp_path):
     for option in ("reference", "config"):
         with pytest.raises(analyze_cmd.CommandError, match="not a regular file"):
             analyze_cmd.main(_args(tmp_path, **{option: fifo}))
+
+
+def test_a_bag_from_before_this_rounds_fields_gives_the_kpis_its_version_reported(tmp_path, capsys):
+    assert analyze_cmd.main(_args(OLD_BAG / "bag", report=tmp_path / "report.md")) == 0
+    captured = capsys.readouterr()
+    now = json.loads(captured.out.strip().splitlines()[-1])
+    rows = re.findall(r"^\| (\w+) \| ([-+0-9.e]+) \|", (OLD_BAG / "recorded_kpis.md").read_text(), re.M)
+    assert len(rows) >= 15
+    for name, value in rows:
+        if name.startswith("energy_balance"):               # round-off, ~1e-19
+            assert abs(now[name]) < 1e-12, name
+        else:                                               # printed with 4 significant digits
+            assert now[name] == pytest.approx(float(value), rel=6e-4, abs=1e-12), name
+    note = ("the bag predates message fields it is analysed without, at their .msg defaults: "
+            "/drive/command direction; /drive/state direction; /power_flow charger_power_w")
+    assert captured.err.strip() == f"raps analyze: note: {note}"
+    assert note in (tmp_path / "report.md").read_text()

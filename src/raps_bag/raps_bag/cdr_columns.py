@@ -2,7 +2,8 @@
 
 Every field is gathered for all messages at once from its per-message CDR offset (XCDR1 little
 endian, each primitive aligned to its size counted from the end of the 4-byte encapsulation
-header); the layout comes from ``msg_definitions.fields``. Types with sequences are not handled
+header); the layout is the one the bag recorded (``msg_definitions.recorded_layouts``) where
+given, else the installed one (``msg_definitions.fields``). Types with sequences are not handled
 (``decode_numpy`` raises ValueError); ``decode_rclpy`` gives the same arrays one
 ``rclpy.serialization.deserialize_message`` at a time, for those and as the reference the numpy
 decoder is tested against. rclpy is imported only when ``decode_rclpy`` is called.
@@ -14,7 +15,7 @@ anything of that size is allocated.
 from __future__ import annotations
 
 import importlib
-from typing import Iterable
+from typing import Callable, Iterable
 
 import numpy as np
 
@@ -84,9 +85,12 @@ def _decode_strings(cols: _Columns, pos: np.ndarray) -> tuple[np.ndarray, np.nda
     return values.astype(str), pos + lengths
 
 
+Layout = Callable[[str], tuple[msg_definitions.Field, ...]]
+
+
 def _decode_fields(cols: _Columns, type_name: str, pos: np.ndarray, prefix: str,
-                   out: dict) -> np.ndarray:
-    for f in msg_definitions.fields(type_name):
+                   out: dict, layout: Layout) -> np.ndarray:
+    for f in layout(type_name):
         path = prefix + f.name
         if f.array == -1 or (f.array is not None and f.type_name not in
                              msg_definitions.PRIMITIVE_SIZES):
@@ -105,14 +109,25 @@ def _decode_fields(cols: _Columns, type_name: str, pos: np.ndarray, prefix: str,
         elif f.type_name == "wstring":
             raise _Unsupported(f"{type_name}.{f.name}: wstring")
         else:
-            pos = _decode_fields(cols, f.type_name, pos, path + ".", out)
+            pos = _decode_fields(cols, f.type_name, pos, path + ".", out, layout)
     return pos
 
 
-def decode_numpy(type_name: str, payloads: list[bytes]) -> dict[str, np.ndarray]:
+def layout_of(type_name: str, definition: str | None) -> Layout:
+    """Fields per type: from the recorded ``ros2msg`` ``definition`` if any, else as installed."""
+    if definition is None:
+        return msg_definitions.fields
+    recorded = msg_definitions.recorded_layouts(type_name, definition)
+    return lambda name: recorded[name] if name in recorded else msg_definitions.fields(name)
+
+
+def decode_numpy(type_name: str, payloads: list[bytes],
+                 definition: str | None = None) -> dict[str, np.ndarray]:
     """Flat field arrays ("header.stamp.sec", "pose.pose.position.x", ...) of CDR messages.
 
-    Raises ValueError for a layout it cannot decode (sequences, big endian, trailing bytes).
+    ``definition`` is the ``ros2msg`` schema the bag recorded for the type (the installed
+    definition when None). Raises ValueError for a layout it cannot decode (sequences, big endian,
+    trailing bytes).
     """
     cols = _Columns(payloads)
     out: dict[str, np.ndarray] = {}
@@ -123,8 +138,8 @@ def decode_numpy(type_name: str, payloads: list[bytes]) -> dict[str, np.ndarray]
     if np.any(cols.buf[cols.starts + 1] != 0x01):
         raise ValueError(f"{type_name}: not little-endian CDR")
     try:
-        end = _decode_fields(cols, type_name, cols.origin.copy(), "", out)
-    except _Unsupported as err:
+        end = _decode_fields(cols, type_name, cols.origin.copy(), "", out, layout_of(type_name, definition))
+    except (_Unsupported, msg_definitions.DefinitionNotFoundError) as err:
         raise ValueError(str(err)) from None
     except CorruptPayload as err:
         raise CorruptPayload(f"{type_name}: {err}") from None

@@ -44,6 +44,7 @@ class McapScan:
 
     path: Path
     schemas: dict = field(default_factory=dict)     # schema id -> name
+    definitions: dict = field(default_factory=dict)  # schema id -> ros2msg text recorded with it
     channels: dict = field(default_factory=dict)    # channel id -> ChannelData
     metadata: dict = field(default_factory=dict)    # MCAP metadata records by name
     statistics: Statistics | None = None
@@ -55,6 +56,18 @@ class McapScan:
     def type_of(self, channel: ChannelData) -> str:
         """The message type of a channel ("" when the file names no schema for it)."""
         return self.schemas.get(channel.schema_id, "")
+
+    def definition_of(self, channel: ChannelData) -> str | None:
+        """The ``ros2msg`` definition the file recorded for a channel's type (None without one)."""
+        return self.definitions.get(channel.schema_id)
+
+    def add_schema(self, schema: Schema) -> None:
+        self.schemas[schema.id] = schema.name
+        if schema.encoding == "ros2msg":
+            try:
+                self.definitions[schema.id] = schema.data.decode("utf-8")
+            except UnicodeDecodeError:
+                pass                               # decoded with the installed definition
 
     def add_channel(self, channel: Channel) -> None:
         if channel.id not in self.channels:
@@ -117,7 +130,7 @@ def _walk_chunk(scan: McapScan, data: bytes) -> None:
         elif opcode == _OP_CHANNEL or opcode == _OP_SCHEMA:
             record = _read_small_record(opcode, data[body:nxt])
             if isinstance(record, Schema):
-                scan.schemas[record.id] = record.name
+                scan.add_schema(record)
             else:
                 scan.add_channel(record)
         pos = nxt
@@ -140,7 +153,7 @@ def scan_mcap(path: Path) -> McapScan:
                         raise McapError("chunk CRC mismatch")
                     _walk_chunk(scan, data)
                 elif isinstance(record, Schema):
-                    scan.schemas[record.id] = record.name
+                    scan.add_schema(record)
                 elif isinstance(record, Channel):
                     scan.add_channel(record)
                 elif isinstance(record, Message):  # unchunked file
@@ -180,6 +193,9 @@ def merge_scans(scans: list[McapScan]) -> McapScan:
             if channel.topic not in by_topic:
                 schema_id = len(merged.schemas) + 1
                 merged.schemas[schema_id] = type_name
+                definition = scan.definition_of(channel)
+                if definition is not None:
+                    merged.definitions[schema_id] = definition
                 by_topic[channel.topic] = ChannelData(topic=channel.topic, schema_id=schema_id)
                 merged.channels[len(merged.channels) + 1] = by_topic[channel.topic]
             target = by_topic[channel.topic]

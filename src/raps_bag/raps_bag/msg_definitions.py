@@ -8,7 +8,9 @@ dependency not emitted yet, depth first, dependencies of one definition in sorte
 
 ``type_hash`` reads the ``RIHS01_...`` hash rosidl writes to ``share/<pkg>/msg/<Type>.json``, the
 value rosbag2 records as ``type_description_hash`` / ``topic_type_hash``.
-``fields`` parses a ``.msg`` into its fields, for the column-wise CDR decoder (cdr_columns.py).
+``fields`` parses a ``.msg`` into its fields, for the column-wise CDR decoder (cdr_columns.py);
+``recorded_layouts`` does the same for every type of a ``ros2msg`` schema a bag recorded, so a bag
+is read with the layout it was written with, not the one installed now.
 """
 from __future__ import annotations
 
@@ -50,12 +52,27 @@ class Field:
     """One field of a .msg: ``type_name`` is a primitive, ``string`` or ``pkg/msg/Type``.
 
     ``array`` is None for a scalar, an int for a fixed-size array, -1 for an (unbounded or
-    bounded) sequence.
+    bounded) sequence. ``default`` is the default value written after the name (``int8
+    direction 1``), None when there is none.
     """
 
     name: str
     type_name: str
     array: int | None
+    default: str | None = None
+
+    def default_value(self) -> bool | int | float | str:
+        """The value a message has in this field when nothing set it (its default, else zero)."""
+        if self.array is not None or self.type_name not in (*PRIMITIVE_SIZES, "string"):
+            raise ValueError(f"{self.name}: only scalar primitives and strings have a default here")
+        text = self.default
+        if self.type_name == "string":
+            return "" if text is None else text.strip("\"'")
+        if self.type_name == "bool":
+            return text is not None and text.lower() in ("true", "1")
+        if self.type_name.startswith("float"):
+            return 0.0 if text is None else float(text)
+        return 0 if text is None else int(text, 0)
 
 
 def split_type_name(type_name: str) -> tuple[str, str, str]:
@@ -140,10 +157,15 @@ def _strip_comment(line: str) -> str:
 
 @functools.lru_cache(maxsize=None)
 def fields(type_name: str) -> tuple[Field, ...]:
-    """Fields of a message in declaration order (constants left out)."""
+    """Fields of an installed message in declaration order (constants left out)."""
+    return parse_fields(type_name, msg_text(type_name))
+
+
+def parse_fields(type_name: str, text: str) -> tuple[Field, ...]:
+    """Fields of the ``.msg`` text ``text`` of ``type_name`` in declaration order (constants left out)."""
     package = split_type_name(type_name)[0]
     result = []
-    for raw in msg_text(type_name).splitlines():
+    for raw in text.splitlines():
         line = _strip_comment(raw)
         if not line:
             continue
@@ -154,6 +176,7 @@ def fields(type_name: str) -> tuple[Field, ...]:
         name = re.split(r"[\s=]", rest, maxsplit=1)[0]
         if "=" in rest.split(None, 1)[0] or re.match(r"^\w+\s*=", rest):
             continue  # constant
+        after_name = rest[len(name):].strip()
         array = None
         bracket = re.match(r"^(.*)\[(.*)\]$", type_part)
         if bracket:
@@ -168,5 +191,21 @@ def fields(type_name: str) -> tuple[Field, ...]:
             element = full_type_name(base)
         else:
             element = full_type_name(f"{package}/{base}")
-        result.append(Field(name=name, type_name=element, array=array))
+        result.append(Field(name=name, type_name=element, array=array, default=after_name or None))
     return tuple(result)
+
+
+_RECORDED_SECTION = re.compile(r"\n" + "=" * 80 + r"\nMSG: (\S+)\n")
+
+
+def recorded_layouts(type_name: str, definition: str) -> dict[str, tuple[Field, ...]]:
+    """Fields of ``type_name`` and of each type it uses, from a recorded ``ros2msg`` schema.
+
+    The schema is the root type's ``.msg`` text followed by one ``MSG: pkg/Type`` section per
+    dependency (the layout ``definition_text`` writes and rosbag2 records); keys are ``pkg/msg/Type``.
+    """
+    parts = _RECORDED_SECTION.split(definition)
+    texts = {full_type_name(type_name): parts[0]}
+    for dep, text in zip(parts[1::2], parts[2::2]):
+        texts[full_type_name(dep)] = text
+    return {name: parse_fields(name, text) for name, text in texts.items()}

@@ -5,7 +5,9 @@ The signals and their topics are those of a vehicle's wiring table (``topics``, 
 APLA100-E's ``raps_core.graph.TOPICS``, the ones with a series prefix); a topic whose signal raps_core
 does not know (a vehicle package's) has the message's fields. The time axis is the header stamp (sim time), which both our writer and a real
 ``ros2 bag record`` keep in the message, whatever log time the recorder used. A topic is decoded
-by ``cdr_columns.decode_numpy``, or by ``decode_rclpy`` when its layout has sequences.
+by ``cdr_columns.decode_numpy`` with the layout the bag recorded, or by ``decode_rclpy`` when its
+layout has sequences. A field the recording's layout does not have yet (a bag from before a field
+was added) takes the field's default from the installed definition, and ``meta["defaulted"]`` names it.
 """
 from __future__ import annotations
 
@@ -40,20 +42,35 @@ def _signal_paths(signal: str, topic: graph.Topic) -> list[str]:
     return [f.name for f in dataclass_fields(topic.signal)]
 
 
-def _decode_topic(type_name: str, payloads: list[bytes], paths: list[str]) -> tuple[dict, str]:
-    """The wanted columns of one topic; CorruptPayload when its messages are not of its type."""
+def _decode_topic(type_name: str, payloads: list[bytes], paths: list[str],
+                  definition: str | None = None) -> tuple[dict, str, list[str]]:
+    """The wanted columns of one topic, the decoder, and the fields given their default.
+
+    CorruptPayload when its messages are not of its type.
+    """
     wanted = ["header.stamp.sec", "header.stamp.nanosec"] + paths
     try:
-        decoded = decode_numpy(type_name, payloads)
+        decoded = decode_numpy(type_name, payloads, definition)
     except CorruptPayload:
         raise
     except (ValueError, KeyError):
         # A layout the numpy decoder does not take (sequences, big endian): rclpy's, one by one.
-        return decode_rclpy(type_name, payloads, wanted), "rclpy"
+        return decode_rclpy(type_name, payloads, wanted), "rclpy", []
+    defaulted = []
+    if definition is not None:
+        recorded = {f.name for f in msg_definitions.recorded_layouts(type_name, definition)[
+            msg_definitions.full_type_name(type_name)]}
+        for f in msg_definitions.fields(type_name):
+            if f.name in wanted and f.name not in recorded and f.name not in decoded:
+                try:
+                    decoded[f.name] = np.full(len(payloads), f.default_value())
+                except ValueError:              # not a scalar: no default to give
+                    continue
+                defaulted.append(f.name)
     missing = [p for p in wanted if p not in decoded]
     if missing:
         raise CorruptPayload(f"{type_name} has no field {', '.join(missing)}")
-    return {p: decoded[p] for p in wanted}, "numpy"
+    return {p: decoded[p] for p in wanted}, "numpy", defaulted
 
 
 def _signal_columns(signal: str, decoded: dict, paths: list[str]) -> dict[str, np.ndarray]:
@@ -68,13 +85,14 @@ def _signal_columns(signal: str, decoded: dict, paths: list[str]) -> dict[str, n
 
 
 def _series_from_scan(scan: McapScan, namespace: str,
-                      table: tuple[graph.Topic, ...]) -> tuple[dict, dict, list[str]]:
-    """(series, per-topic decoder used, problems) for one namespace."""
+                      table: tuple[graph.Topic, ...]) -> tuple[dict, dict, dict, list[str]]:
+    """(series, per-topic decoder used, per-topic fields given their default, problems) for one namespace."""
     ns = _normalize_namespace(namespace)
     topics = scan.by_topic()
     problems: list[str] = []
     per_signal: dict[str, tuple[np.ndarray, dict]] = {}
     decoders: dict[str, str] = {}
+    defaulted: dict[str, list[str]] = {}
     for spec in (t for t in table if t.series is not None):
         signal, relative = spec.series, spec.name
         topic = f"{ns}/{relative}"
@@ -88,16 +106,19 @@ def _series_from_scan(scan: McapScan, namespace: str,
             continue
         try:
             paths = _signal_paths(signal, spec)
-            decoded, decoders[topic] = _decode_topic(type_name, channel.payloads, paths)
+            decoded, decoders[topic], filled = _decode_topic(type_name, channel.payloads, paths,
+                                                             scan.definition_of(channel))
         except CorruptPayload as err:
             problems.append(f"{topic}: corrupt messages ({err})")
             continue
         stamp_ns = (decoded["header.stamp.sec"].astype(np.int64) * 1_000_000_000
                     + decoded["header.stamp.nanosec"].astype(np.int64))
+        if filled:
+            defaulted[topic] = filled
         per_signal[signal] = (stamp_ns, _signal_columns(signal, decoded, paths))
     series: dict[str, np.ndarray] = {}
     if not per_signal:
-        return series, decoders, problems
+        return series, decoders, defaulted, problems
     # Steps every present signal reached: a cut recording ends at a different step per topic.
     common = None
     for stamp_ns, _ in per_signal.values():
@@ -108,7 +129,7 @@ def _series_from_scan(scan: McapScan, namespace: str,
         index = order[np.searchsorted(stamp_ns[order], common)]
         for name, values in columns.items():
             series[f"{signal}.{name}"] = values[index]
-    return series, decoders, problems
+    return series, decoders, defaulted, problems
 
 
 def read_series(bag_dir, namespace: str = "",
@@ -117,18 +138,20 @@ def read_series(bag_dir, namespace: str = "",
 
     meta: ``metadata`` (metadata.yaml content), ``files``, ``topics`` (name -> type),
     ``message_counts`` (name -> messages read), ``decoders`` (topic -> "numpy" | "rclpy"),
+    ``defaulted`` (topic -> fields its recording did not have, given their default),
     ``steps``, ``namespace``. On a damaged bag the BagReadError's ``partial`` is the series of the
     steps that could be read.
     """
     info, scans, problems = scan_bag(bag_dir)
     scan = merge_scans(scans)
-    series, decoders, series_problems = _series_from_scan(scan, namespace, topics)
+    series, decoders, defaulted, series_problems = _series_from_scan(scan, namespace, topics)
     meta = {
         "metadata": info,
         "files": [str(s.path) for s in scans],
         "topics": {c.topic: scan.type_of(c) for c in scan.channels.values()},
         "message_counts": {c.topic: len(c.payloads) for c in scan.channels.values()},
         "decoders": decoders,
+        "defaulted": defaulted,
         "steps": len(series.get("time_s", ())),
         "namespace": _normalize_namespace(namespace),
     }

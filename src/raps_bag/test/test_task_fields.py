@@ -29,8 +29,8 @@ N = 6
 
 @pytest.mark.parametrize("type_name, last", [
     ("raps_msgs/msg/PowerFlow", Field("charger_power_w", "float64", None)),
-    ("raps_msgs/msg/DriveCommand", Field("direction", "int8", None)),
-    ("raps_msgs/msg/DriveState", Field("direction", "int8", None)),
+    ("raps_msgs/msg/DriveCommand", Field("direction", "int8", None, default="1")),
+    ("raps_msgs/msg/DriveState", Field("direction", "int8", None, default="1")),
 ])
 def test_recorded_schema_is_the_source_msg_with_the_new_field_last(type_name, last):
     name = type_name.rsplit("/", 1)[1]

@@ -67,14 +67,15 @@ def _read_reference(path: str | None) -> dict | None:
     return reference
 
 
-def _read_bag(bag: str, namespace: str) -> tuple[dict | None, str | None]:
-    """The series and, for a damaged bag, the error text (the series is then what could be read,
-    None when that is less than two samples). CommandError when the bag holds no vehicle under
-    ``namespace`` (naming the namespaces it does hold)."""
+def _read_bag(bag: str, namespace: str) -> tuple[dict | None, str | None, str | None]:
+    """The series, for a damaged bag the error text (the series is then what could be read,
+    None when that is less than two samples), and a note on fields the recording predates.
+    CommandError when the bag holds no vehicle under ``namespace`` (naming the namespaces it
+    does hold)."""
     from raps_bag.bag_reader import BagReadError, list_namespaces, read_series
     try:
-        series, _meta = read_series(bag, namespace=namespace)
-        return series, None
+        series, meta = read_series(bag, namespace=namespace)
+        return series, None, defaulted_note(meta.get("defaulted", {}))
     except BagReadError as err:
         partial = err.partial
         if not partial or len(partial.get("time_s", ())) < 2:
@@ -88,8 +89,16 @@ def _read_bag(bag: str, namespace: str) -> tuple[dict | None, str | None]:
                     names = ", ".join(h or "(none: the root namespace)" for h in held)
                     raise CommandError(f"{bag}: no vehicle under namespace {ns or '(none)'!r}; the bag "
                                        f"holds: {names} (choose one with --namespace)") from None
-            return None, f"{err} (nothing analysable could be read)"
-        return partial, str(err)
+            return None, f"{err} (nothing analysable could be read)", None
+        return partial, str(err), None
+
+
+def defaulted_note(defaulted: dict[str, list[str]]) -> str | None:
+    """What an older recording lacks, analysed at the message definition's defaults."""
+    if not defaulted:
+        return None
+    fields = "; ".join(f"{topic} {', '.join(names)}" for topic, names in sorted(defaulted.items()))
+    return (f"the bag predates message fields it is analysed without, at their .msg defaults: {fields}")
 
 
 def mission_completed(series: dict) -> bool | None:
@@ -157,7 +166,7 @@ def main(args: argparse.Namespace) -> int:
         raise CommandError(f"{args.bag}: no such bag")
     config = _config(args)
     co2 = config.params["genset"].co2_per_fuel_kgpkg
-    series, damage = _read_bag(args.bag, args.namespace)
+    series, damage, predates = _read_bag(args.bag, args.namespace)
     if series is None:
         print(f"raps analyze: error: {damage}", file=sys.stderr)
         return EXIT_DAMAGED
@@ -179,6 +188,9 @@ def main(args: argparse.Namespace) -> int:
     result["recorded_to_end"] = recorded_to_end
     result["kpis"]["mission_completed"] = completed
     notes = [f"bag damaged, analysed up to the damage: {damage}"] if damage else []
+    if predates:
+        notes.append(predates)
+        print(f"raps analyze: note: {predates}", file=sys.stderr)
     if recorded_to_end is False:
         notes.append(incomplete_note(series))
     elif completed is False:
