@@ -86,10 +86,14 @@ def _decode_strings(cols: _Columns, pos: np.ndarray) -> tuple[np.ndarray, np.nda
 
 
 Layout = Callable[[str], tuple[msg_definitions.Field, ...]]
+# Deeper than any real message (Odometry is 4); a recorded schema that nests further loops on itself.
+MAX_NESTING = 32
 
 
 def _decode_fields(cols: _Columns, type_name: str, pos: np.ndarray, prefix: str,
-                   out: dict, layout: Layout) -> np.ndarray:
+                   out: dict, layout: Layout, depth: int = 0) -> np.ndarray:
+    if depth > MAX_NESTING:
+        raise _Unsupported(f"{type_name}: nested more than {MAX_NESTING} deep (a schema that contains itself)")
     for f in layout(type_name):
         path = prefix + f.name
         if f.array == -1 or (f.array is not None and f.type_name not in
@@ -109,7 +113,7 @@ def _decode_fields(cols: _Columns, type_name: str, pos: np.ndarray, prefix: str,
         elif f.type_name == "wstring":
             raise _Unsupported(f"{type_name}.{f.name}: wstring")
         else:
-            pos = _decode_fields(cols, f.type_name, pos, path + ".", out, layout)
+            pos = _decode_fields(cols, f.type_name, pos, path + ".", out, layout, depth + 1)
     return pos
 
 

@@ -54,3 +54,10 @@ def test_decoding_with_an_older_layout_reads_the_older_payloads():
     assert "direction" not in decoded
     with pytest.raises(ValueError):
         decode_numpy("raps_msgs/msg/DriveCommand", [payload])   # the installed layout wants one byte more
+
+
+def test_a_recorded_schema_that_contains_itself_is_refused_not_recursed():
+    looping = "std_msgs/Header header\nLoop next\n" + "\n" + "=" * 80 + "\nMSG: raps_msgs/Loop\nLoop next\n"
+    payload = b"\x00\x01\x00\x00" + bytes(16)
+    with pytest.raises(ValueError, match="nested more than"):
+        decode_numpy("raps_msgs/msg/MissionPhase", [payload], looping)
