@@ -42,6 +42,33 @@ def _signal_sources(package, modules):
                        f'nor installed: build {package} first')
 
 
+def _fresh_cache(cache, sources):
+    """mypy's cache folder, emptied when any source of the build differs from the last build's.
+
+    mypyc's incremental build from a cache of other sources fails on a changed compiled class
+    (``emit_undefined_attr_check``: ValueError "value is not in list", even after a comment-only edit
+    of vehicle_dynamics.py), so the cache serves only a rebuild of identical sources.
+    """
+    import hashlib
+    import shutil
+    digest = hashlib.sha256()
+    for path in sources:
+        with open(path, 'rb') as source:
+            digest.update(path.encode() + b'\0' + source.read() + b'\0')
+    stamp = os.path.join(cache, 'sources.sha256')
+    try:
+        with open(stamp, encoding='ascii') as previous:
+            same = previous.read() == digest.hexdigest()
+    except OSError:
+        same = False
+    if not same:
+        shutil.rmtree(cache, ignore_errors=True)
+        os.makedirs(cache)
+        with open(stamp, 'w', encoding='ascii') as current:
+            current.write(digest.hexdigest())
+    return cache
+
+
 def compiled_modules(package, modules):
     """mypyc extensions of ``package``'s model modules, or none (then they install as plain Python).
 
@@ -74,8 +101,9 @@ def compiled_modules(package, modules):
     signals_package, signals_modules = SIGNALS_GROUP
     if package != signals_package:
         groups.insert(0, (_signal_sources(signals_package, signals_modules), signals_package))
+    cache = _fresh_cache(os.path.join(target, 'mypy_cache'), [path for paths, _ in groups for path in paths])
     # --ignore-missing-imports: PyYAML has no type information (its import is typed Any).
-    extensions = mypycify(['--ignore-missing-imports', '--cache-dir', os.path.join(target, 'mypy_cache')]
+    extensions = mypycify(['--ignore-missing-imports', '--cache-dir', cache]
                           + [path for paths, _ in groups for path in paths],
                           target_dir=target, separate=groups)
     # Only this package's group is built here; the signals' group is raps_core's, installed there.

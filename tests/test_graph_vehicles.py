@@ -1,6 +1,8 @@
-"""Issue 4: `raps run --vehicles 3` records three namespaced vehicles, each equal to a single run."""
+"""`raps run --vehicles 3` records three namespaced vehicles, each equal to a single run; a fleet
+vehicle starts at its own chainage."""
 from __future__ import annotations
 
+import numpy as np
 import pytest
 
 import graph_testing as gt
@@ -9,6 +11,7 @@ from raps_bag import bag_reader
 from raps_bringup import engine
 
 NAMESPACES = ["/fleet/vehicle_1", "/fleet/vehicle_2", "/fleet/vehicle_3"]
+START_M = 250.0
 
 
 def test_three_vehicles_each_equal_a_single_vehicle_run(tmp_path):
@@ -32,3 +35,23 @@ def test_three_vehicles_each_equal_a_single_vehicle_run(tmp_path):
     assert analysed.returncode == 2
     assert ("the bag holds: /fleet/vehicle_1, /fleet/vehicle_2, /fleet/vehicle_3 (choose one with "
             "--namespace)") in analysed.stderr
+
+
+def test_a_fleet_vehicle_starts_at_its_own_chainage_in_both_engines(tmp_path):
+    mission = gt.write_mission(tmp_path)
+    fleet = tmp_path / "fleet.yaml"
+    fleet.write_text(f"vehicles:\n  - name: a\n  - name: b\n    start_chainage_m: {START_M}\n")
+    out = tmp_path / "run"
+    completed = gt.run_raps(["--fleet", str(fleet), "--mission", str(mission), "--out", str(out), "--json"],
+                            test_index=21, timeout_s=300.0)
+    assert completed.returncode == 0, completed.stderr
+    document = gt.last_json(completed.stdout)
+    a, _ = bag_reader.read_series(out / "bag", "/a")
+    b, _ = bag_reader.read_series(out / "bag", "/b")
+    assert a["odometry.position_m"][0] == 0.0 and b["odometry.position_m"][0] == START_M
+    np.testing.assert_allclose(b["odometry.position_m"] - START_M, a["odometry.position_m"], atol=1e-9)
+    series, inprocess = engine.run(str(mission), config=engine.load_config(
+        overrides={"vehicle": {"initial_position_m": START_M}}))
+    assert series["odometry.position_m"][0] == START_M
+    for key in ("energy_consumed_kwh", "energy_traction_kwh", "soc_end", "sim_time_s"):
+        assert document["vehicles"]["/b"][key] == pytest.approx(inprocess[key], rel=1e-9, abs=1e-12), key

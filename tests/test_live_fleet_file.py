@@ -24,6 +24,7 @@ vehicles:
       - task_id: out
         steps: [{kind: drive, target_chainage_m: 50.0}, {kind: work, duration_s: 20}]
   - name: v3
+    start_chainage_m: 400.0
     set:
       battery: {initial_soc: 0.4}
 """
@@ -47,6 +48,7 @@ def test_a_fleet_entry_wins_over_the_command_line(tmp_path):
     soc = [v.inputs.config.params["battery"].initial_soc for v in (v1, v2, v3)]
     aux = [v.inputs.config.params["loads"].aux_power_w for v in (v1, v2, v3)]
     assert soc == [0.8, 0.6, 0.4] and aux == [2000.0, 2500.0, 2000.0]
+    assert [v.inputs.config.params["vehicle"].initial_position_m for v in (v1, v2, v3)] == [0.0, 0.0, 400.0]
     assert [v.inputs.mission.name for v in (v1, v2, v3)] == ["work_cycle_40min", "shift_2h", "work_cycle_40min"]
     assert [len(v.tasks) for v in (v1, v2, v3)] == [0, 1, 0] and v2.tasks[0].task_id == "out"
 
@@ -58,6 +60,8 @@ def test_a_fleet_entry_wins_over_the_command_line(tmp_path):
     ("vehicles: [{name: a}, {name: a}]\n", "vehicle a: the name is given twice"),
     ("vehicles: [{name: a, soc: 0.5}]\n", r"vehicle a: unknown key\(s\) soc; a vehicle has name, config"),
     ("vehicles: [{name: a, start_soc: 1.5}]\n", r"vehicle a: start_soc = 1.5 must be a number in \[0, 1\]"),
+    ("vehicles: [{name: a, start_chainage_m: east}]\n", "vehicle a: start_chainage_m = 'east' must be a number"),
+    ("vehicles: [{name: a, start_chainage_m: 1.0e+9}]\n", r"vehicle a: .*vehicle.initial_position_m = 1000000000.0 is outside"),
     ("vehicles: [{name: a, set: {loads.aux_power_w: -1.0}}]\n", "vehicle a: .*loads.aux_power_w = -1.0"),
     ("vehicles: [{name: a, set: {aux: 1}}]\n", "vehicle a: set 'aux': write it section.field"),
     ("vehicles: [{name: a, mission: nowhere}]\n", "vehicle a: .*nowhere"),

@@ -32,6 +32,10 @@
       # assumption: the traction control never lets the vehicle roll against its (forward) direction:
       # standing, a backward push is held up to the adhesion limit (vehicle_dynamics.py)
       rollback_protection: true
+      # assumption: a run starts standing at chainage 0, the depot with its charger (raps_fleet
+      # chargers.py); the initial condition of the position, as battery.initial_soc is of the charge.
+      # A fleet file gives each vehicle its own (--set vehicle.initial_position_m=X for one run)
+      initial_position_m: 0.0
     # --- track (owner: plant models) ---
     track:
       # seed 002 §3.1 studies 0, +-10 and +-35 (written "%", only per mille fits its 8 197 N); a mission's

@@ -9,6 +9,7 @@ The form::
                                    # of raps_bringup/config (apla100e); default: the command line's
         mission: work_cycle_40min  # mission name or file; default: the command line's
         start_soc: 0.6             # the pack's start SOC (battery.initial_soc)
+        start_chainage_m: 400.0    # where it stands at the start (vehicle.initial_position_m)
         set:                       # parameter overrides, as --set: section.field: value
           genset.rated_power_w: 0.0
         tasks:                     # live mode: tasks its task server queues at start (raps_fleet.task_list)
@@ -18,7 +19,7 @@ The form::
 Precedence (one rule): a fleet entry wins over the command line. For each vehicle, lowest first: the
 configuration file (the entry's ``config``, else ``--config``, else apla100e.yaml), the mission's own
 overrides and track (the entry's ``mission``, else ``--mission``), the command line's ``--set`` and
-``--initial-soc``, the entry's ``set``, the entry's ``start_soc``. The step is the run's (the
+``--initial-soc``, the entry's ``set``, the entry's ``start_soc`` and ``start_chainage_m``. The step is the run's (the
 vehicles share one clock): ``--step-s``, else the configurations' ``sim.step_s``, which must then agree.
 
 Everything is validated before any node starts; a wrong entry names the file, the vehicle and the culprit.
@@ -37,7 +38,8 @@ from raps_bringup import overrides, run_inputs
 from raps_core.parameters import NumberLoader
 from raps_core.share import vehicle_config
 
-VEHICLE_KEYS = ("name", "config", "mission", "start_soc", "set", "tasks")
+VEHICLE_KEYS = ("name", "config", "mission", "start_soc", "start_chainage_m", "set", "tasks")
+START_CHAINAGE = ("vehicle", "initial_position_m")
 MAX_VEHICLES = 100
 _NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
@@ -77,6 +79,11 @@ def _entry_overrides(entry: Mapping[str, Any], where: str) -> overrides.Override
         if isinstance(soc, bool) or not isinstance(soc, (int, float)) or not 0.0 <= soc <= 1.0:
             raise ValueError(f"{where}: start_soc = {soc!r} must be a number in [0, 1]")
         out.setdefault(overrides.INITIAL_SOC[0], {})[overrides.INITIAL_SOC[1]] = float(soc)
+    chainage = entry.get("start_chainage_m")
+    if chainage is not None:
+        if isinstance(chainage, bool) or not isinstance(chainage, (int, float)):
+            raise ValueError(f"{where}: start_chainage_m = {chainage!r} must be a number [m]")
+        out.setdefault(START_CHAINAGE[0], {})[START_CHAINAGE[1]] = float(chainage)
     return out
 
 

@@ -73,6 +73,8 @@ class VehicleParams:
     adhesive_weight_share: float = param(1.0, lo=0.0, hi=1.0, lo_open=True,
                                          doc="share of the weight on the driven wheels [-]")
     gravity_mps2: float = param(9.81, lo=9.7, hi=9.9, doc="gravitational acceleration g [m/s2]")
+    initial_position_m: float = param(0.0, lo=-1e7, hi=1e7,
+                                      doc="chainage the vehicle stands at when the run starts [m]")
     # Booleans carry no range, so they are plain fields, type-checked in __post_init__.
     rollback_protection: bool = True      # at rest, hold a backward push up to the adhesion limit
 
@@ -198,7 +200,7 @@ class VehicleDynamics:
     # -- component interface -------------------------------------------------------------------
 
     def initial_state(self) -> VehicleState:
-        return VehicleState()
+        return VehicleState(position_m=self.vehicle.initial_position_m)
 
     def initial_output(self, state: VehicleState) -> signals.Odometry:
         return signals.Odometry(position_m=state.position_m, speed_mps=state.speed_mps,
