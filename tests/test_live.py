@@ -35,7 +35,7 @@ from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 
 from raps_bag import bag_reader  # noqa: E402
 from raps_fleet import vda5050  # noqa: E402
-from raps_fleet.spinning import shutdown_when_idle  # noqa: E402
+from raps_fleet.spinning import SpinThread  # noqa: E402
 
 # The raps_fleet tests' broker fixture and schema validation, reused (not a package: loaded by path).
 _spec = importlib.util.spec_from_file_location(
@@ -122,13 +122,7 @@ class Fleet:
                                           lambda msg, v=v: self.packs.__setitem__(v, msg), 10)
         self.executor = MultiThreadedExecutor(num_threads=4, context=self.context)
         self.executor.add_node(self.node)
-        self.spinning = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while self.spinning:
-            self.executor.spin_once(timeout_sec=0.05)
+        self.spin = SpinThread(self.executor)
 
     def send(self, vehicle: str, task_id: str, steps: list[TaskStep]) -> tuple[object, list]:
         """(goal handle, feedback list) once the goal is accepted."""
@@ -142,9 +136,7 @@ class Fleet:
         return handle, feedback
 
     def close(self) -> None:
-        self.spinning = False
-        self.thread.join(timeout=10.0)
-        shutdown_when_idle(self.executor)
+        self.spin.stop(timeout_s=10.0)
         for client in self.clients.values():
             client.destroy()
         self.node.destroy_node()

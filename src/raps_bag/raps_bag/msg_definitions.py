@@ -198,11 +198,14 @@ def parse_fields(type_name: str, text: str) -> tuple[Field, ...]:
 _RECORDED_SECTION = re.compile(r"\n" + "=" * 80 + r"\nMSG: (\S+)\n")
 
 
+@functools.lru_cache(maxsize=256)
 def recorded_layouts(type_name: str, definition: str) -> dict[str, tuple[Field, ...]]:
     """Fields of ``type_name`` and of each type it uses, from a recorded ``ros2msg`` schema.
 
     The schema is the root type's ``.msg`` text followed by one ``MSG: pkg/Type`` section per
     dependency (the layout ``definition_text`` writes and rosbag2 records); keys are ``pkg/msg/Type``.
+    Cached: every namespace of a fleet bag records the same schema, and the reader asks twice a topic.
+    The result is shared; do not change it.
     """
     parts = _RECORDED_SECTION.split(definition)
     texts = {full_type_name(type_name): parts[0]}

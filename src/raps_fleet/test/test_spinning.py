@@ -1,8 +1,7 @@
-"""shutdown_when_idle: callbacks in flight finish before the executor goes, their errors surface."""
+"""SpinThread.stop (shutdown_when_idle): callbacks in flight finish before the executor goes, their errors surface."""
 from __future__ import annotations
 
 import gc
-import threading
 import time
 
 import pytest
@@ -12,11 +11,11 @@ rclpy = pytest.importorskip("rclpy")
 from rclpy.callback_groups import ReentrantCallbackGroup  # noqa: E402
 from rclpy.executors import MultiThreadedExecutor  # noqa: E402
 
-from raps_fleet.spinning import shutdown_when_idle  # noqa: E402
+from raps_fleet.spinning import SpinThread  # noqa: E402
 
 
 def _spin_timers(callback, spin_s: float, timers: int = 1):
-    """Spin a node whose timers run ``callback`` on a two-thread executor, then stop spinning.
+    """A SpinThread of a node whose timers run ``callback`` on a two-thread executor, ``spin_s`` on.
 
     With more timers than threads (reentrant), handlers wait in the pool when the spinning stops.
     """
@@ -28,18 +27,9 @@ def _spin_timers(callback, spin_s: float, timers: int = 1):
         node.create_timer(0.02, callback, callback_group=group)
     executor = MultiThreadedExecutor(num_threads=2, context=context)
     executor.add_node(node)
-    spinning = True
-
-    def spin() -> None:
-        while spinning:
-            executor.spin_once(timeout_sec=0.05)
-
-    thread = threading.Thread(target=spin, daemon=True)
-    thread.start()
+    spin = SpinThread(executor)
     time.sleep(spin_s)
-    spinning = False
-    thread.join(timeout=5.0)
-    return context, node, executor
+    return context, node, spin
 
 
 def _close(context, node) -> None:
@@ -48,13 +38,13 @@ def _close(context, node) -> None:
 
 
 def test_handlers_still_waiting_run_and_leave_nothing_behind(capsys):
-    context, node, executor = _spin_timers(lambda: time.sleep(0.2), spin_s=0.1, timers=4)
+    context, node, spin = _spin_timers(lambda: time.sleep(0.2), spin_s=0.1, timers=4)
     try:
-        shutdown_when_idle(executor)
+        spin.stop()
     finally:
         _close(context, node)
     time.sleep(0.5)                            # what was left in the pool has run by now
-    del executor
+    del spin
     gc.collect()
     assert capsys.readouterr().err == ""
 
@@ -64,12 +54,12 @@ def test_a_callbacks_error_is_raised_not_printed_later(capsys):
         time.sleep(0.3)
         raise ValueError("the callback's own error")
 
-    context, node, executor = _spin_timers(fails_after_the_spinning_stopped, spin_s=0.1)
+    context, node, spin = _spin_timers(fails_after_the_spinning_stopped, spin_s=0.1)
     try:
         with pytest.raises(ValueError, match="the callback's own error"):
-            shutdown_when_idle(executor)
+            spin.stop()
     finally:
         _close(context, node)
-    del executor
+    del spin
     gc.collect()
     assert "never retrieved" not in capsys.readouterr().err

@@ -6,7 +6,6 @@ run 100 times faster than real time. The same server runs on the node graph in l
 """
 from __future__ import annotations
 
-import threading
 import time
 
 import pytest
@@ -20,7 +19,7 @@ from raps_msgs.action import Task as TaskAction  # noqa: E402
 from raps_msgs.msg import TaskCommand, TaskStep as TaskStepMsg  # noqa: E402
 
 from raps_fleet.fleet_manager_node import FleetManagerNode  # noqa: E402
-from raps_fleet.spinning import shutdown_when_idle  # noqa: E402
+from raps_fleet.spinning import SpinThread  # noqa: E402
 from raps_fleet.standin_node import StandinVehicleNode  # noqa: E402
 from raps_fleet.task_server_node import COMMAND_QOS, TaskServerNode  # noqa: E402
 
@@ -36,13 +35,7 @@ class Graph:
         rclpy.init(context=self.context)
         self.executor = MultiThreadedExecutor(num_threads=6, context=self.context)
         self.nodes = []
-        self.spinning = True
-        self.thread = threading.Thread(target=self._spin, daemon=True)
-        self.thread.start()
-
-    def _spin(self) -> None:
-        while self.spinning:
-            self.executor.spin_once(timeout_sec=0.05)
+        self.spin = SpinThread(self.executor)
 
     def add(self, node):
         self.nodes.append(node)
@@ -57,9 +50,7 @@ class Graph:
                                        parameter_overrides=[Parameter("feedback_period_s", value=0.05)]))
 
     def close(self) -> None:
-        self.spinning = False
-        self.thread.join(timeout=5)
-        shutdown_when_idle(self.executor)
+        self.spin.stop()
         for node in reversed(self.nodes):
             node.destroy_node()
         rclpy.shutdown(context=self.context)
