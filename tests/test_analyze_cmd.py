@@ -15,7 +15,7 @@ import pytest
 from raps_analysis import kpi
 from raps_bag import bag_reader
 from raps_bringup.cli import analyze_cmd
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 
 STEP_S = 0.25
 OLD_BAG = Path(__file__).resolve().parents[1] / "src" / "raps_bag" / "test" / "fixtures" / "bag_f219bcc"
@@ -23,7 +23,7 @@ OLD_BAG = Path(__file__).resolve().parents[1] / "src" / "raps_bag" / "test" / "f
 
 @pytest.fixture(scope="module")
 def series():
-    run_series, _ = engine.run("work_cycle_40min", step_s=STEP_S)
+    run_series, _ = inprocess_engine.run("work_cycle_40min", step_s=STEP_S)
     return run_series
 
 

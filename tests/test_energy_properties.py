@@ -15,8 +15,8 @@ from hypothesis import Phase as Phase_
 from hypothesis import strategies as st
 
 from raps_controller.mission import KIND_EQUIPMENT, KIND_TRACTION, Mission, Phase
-from raps_bringup.run import engine
-from raps_bringup.run.config import load_config
+from raps_bringup.run import inprocess_engine
+from raps_bringup.run.run_config import load_config
 from raps_analysis import kpi
 
 # Few examples, no shrinking: each example is a whole run and CPU is scarce. The cases are cached, so
@@ -61,7 +61,8 @@ def simulate(case):
               Phase(KIND_EQUIPMENT, "lift", duration_s=case.lift_s),
               Phase(KIND_TRACTION, "on", speed_mps=case.speed_mps, distance_m=case.distance_m / 2))
     config = load_config(overrides={"battery": {"initial_soc": case.initial_soc}})
-    series, kpis = engine.run(Mission("prop", phases, case.gradient_permille), step_s=case.dt_s, config=config)
+    series, kpis = inprocess_engine.run(Mission("prop", phases, case.gradient_permille), step_s=case.dt_s,
+                                        config=config)
     return series, kpis, config, case.dt_s
 
 

@@ -18,8 +18,8 @@ from raps_core import signals
 from raps_plant.braking_chopper import ChopperModelState
 from raps_plant.traction_drive import DriveModelState
 from raps_plant.vehicle_dynamics import VehicleState
-from raps_bringup.run import engine
-from raps_bringup.run.config import load_config
+from raps_bringup.run import inprocess_engine
+from raps_bringup.run.run_config import load_config
 from raps_bringup.run.options import RunOptions
 from raps_core.share import vehicle_config
 
@@ -35,13 +35,13 @@ def config():
 
 @pytest.fixture(scope="module")
 def short_run(config):
-    return engine.run(SHORT, step_s=0.1, config=config)
+    return inprocess_engine.run(SHORT, step_s=0.1, config=config)
 
 
 def test_series_has_every_signal_field(short_run):
     series, _ = short_run
     n = len(series["time_s"])
-    for name, cls in engine.SIGNALS.items():
+    for name, cls in inprocess_engine.SIGNALS.items():
         for field in cls.__dataclass_fields__:
             assert len(series[f"{name}.{field}"]) == n, f"{name}.{field}"
     np.testing.assert_allclose(np.diff(series["time_s"]), 0.1, rtol=1e-9)
@@ -61,7 +61,7 @@ def test_jacobi_pairing_pack_serves_the_previous_samples(config, short_run):
                    - s["power_flow.charger_power_w"][:-1])
     np.testing.assert_allclose(s["pack.bus_demand_w"][1:], demand_prev, rtol=1e-12, atol=1e-9)
     # the drive at k used the command of k-1 and the speed of k-1
-    drive = engine.Components(config, SHORT).drive
+    drive = inprocess_engine.Components(config, SHORT).drive
     omega_prev = [drive.motor_speed_radps(v) for v in s["odometry.speed_mps"][:-1]]
     np.testing.assert_allclose(s["drive_state.motor_speed_radps"][1:], omega_prev, rtol=1e-12, atol=1e-12)
 
@@ -76,7 +76,7 @@ def test_short_mission_covers_its_distance_and_the_timed_phases(short_run):
 
 
 def test_runs_are_deterministic(config, short_run):
-    again, _ = engine.run(SHORT, step_s=0.1, config=config)
+    again, _ = inprocess_engine.run(SHORT, step_s=0.1, config=config)
     for key, values in short_run[0].items():
         if values.dtype == object:
             assert list(values) == list(again[key])
@@ -85,7 +85,7 @@ def test_runs_are_deterministic(config, short_run):
 
 
 def test_gradient_override_reaches_the_vehicle(config):
-    series, _ = engine.run(SHORT, gradient_permille=-35.0, step_s=0.2, config=config)
+    series, _ = inprocess_engine.run(SHORT, gradient_permille=-35.0, step_s=0.2, config=config)
     assert np.all(series["odometry.gradient_permille"] == -35.0)
     assert np.all(series["mission_phase.gradient_permille"] == -35.0)
 
@@ -95,8 +95,8 @@ def test_main_prints_json_last(tmp_path, capsys):
     path.write_text("mission:\n  name: tiny\n  phases:\n"
                     "    - {kind: traction, speed_mps: 2.0, distance_m: 10.0}\n"
                     "    - {kind: work_stop, duration_s: 2.0}\n")
-    assert engine.main(RunOptions(engine="inprocess", mission=str(path), gradient_permille=0.0, step_s=0.2,
-                                  json=True)) == 0
+    assert inprocess_engine.main(RunOptions(engine="inprocess", mission=str(path), gradient_permille=0.0,
+                                            step_s=0.2, json=True)) == 0
     out = capsys.readouterr().out.strip().splitlines()
     kpis = json.loads(out[-1])
     for key in ("sim_time_s", "wall_time_s", "energy_consumed_kwh", "energy_traction_kwh", "energy_aux_kwh",
@@ -117,8 +117,8 @@ def test_config_errors_name_the_parameter(tmp_path):
 
 def test_work_cycle_consumption_converges_when_halving_the_step(config):
     """The 40-minute cycle at 0.1 s and 0.05 s: consumption within 0.5 % (two full runs, ~10 s)."""
-    _, coarse = engine.run("work_cycle_40min", step_s=0.1, config=config)
-    _, fine = engine.run("work_cycle_40min", step_s=0.05, config=config)
+    _, coarse = inprocess_engine.run("work_cycle_40min", step_s=0.1, config=config)
+    _, fine = inprocess_engine.run("work_cycle_40min", step_s=0.05, config=config)
     change = abs(fine["energy_consumed_kwh"] - coarse["energy_consumed_kwh"]) / fine["energy_consumed_kwh"]
     assert change < 5e-3
     # and the calibration holds: ~3 kWh (seed 002 Fig. 12)
@@ -162,10 +162,10 @@ def test_recording_equals_the_samples(config, monkeypatch):
         original(self, *row)
 
     monkeypatch.setattr(inprocess_loop.Rows, "append", keep)
-    series, steps = engine.simulate(config, SHORT, 0.1)
+    series, steps = inprocess_engine.simulate(config, SHORT, 0.1)
     assert len(rows) == steps + 1 == len(series["time_s"])
-    for column, name in enumerate(engine.SIGNALS):
-        for field in engine.SIGNALS[name].__dataclass_fields__:
+    for column, name in enumerate(inprocess_engine.SIGNALS):
+        for field in inprocess_engine.SIGNALS[name].__dataclass_fields__:
             values = [getattr(row[column], field) for row in rows]
             if isinstance(values[0], str):
                 assert list(series[f"{name}.{field}"]) == values
@@ -181,7 +181,7 @@ def test_recording_writes_every_field_in_its_place():
     expected = {}
     for r in range(3):
         row = []
-        for name, cls in engine.SIGNALS.items():
+        for name, cls in inprocess_engine.SIGNALS.items():
             values = {}
             for j, f in enumerate(dataclasses.fields(cls)):
                 kind = type(f.default)
@@ -190,15 +190,15 @@ def test_recording_writes_every_field_in_its_place():
                 expected.setdefault(f"{name}.{f.name}", []).append(values[f.name])
             row.append(cls(**values))
         rows.append(*row)
-    series = engine.rows_series(rows, 0.1, last_step=2)
+    series = inprocess_engine.rows_series(rows, 0.1, last_step=2)
     assert set(series) == set(expected) | {"time_s"}
     for key, values in expected.items():
         assert list(series[key]) == values, key
 
 
 def test_record_false_keeps_the_first_and_last_sample(config):
-    full, steps = engine.simulate(config, SHORT, 0.1)
-    bare, bare_steps = engine.simulate(config, SHORT, 0.1, record=False)
+    full, steps = inprocess_engine.simulate(config, SHORT, 0.1)
+    bare, bare_steps = inprocess_engine.simulate(config, SHORT, 0.1, record=False)
     assert bare_steps == steps
     np.testing.assert_allclose(bare["time_s"], [0.0, steps * 0.1])
     for key in ("pack.soc", "odometry.position_m", "chopper.energy_j"):
@@ -231,7 +231,7 @@ def test_written_out_init_is_the_one_dataclass_would_generate(cls):
 def test_the_published_battery_level_never_rises_while_the_pack_discharges_beyond_its_sigma():
     # The BMS estimate (BatteryState.percentage, tests/test_graph_run.py) is what a fleet
     # manager reads; over the default mission the pack only discharges (SOC 0.95 -> 0.91).
-    series, _ = engine.run("work_cycle_40min")
+    series, _ = inprocess_engine.run("work_cycle_40min")
     estimate = series["pack.soc_estimated"]
     sigma = series["pack.soc_estimate_std"]
     assert series["pack.soc"][-1] < series["pack.soc"][0]

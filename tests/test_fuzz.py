@@ -30,8 +30,8 @@ import ros_helpers
 from raps_bag import bag_reader
 from raps_bringup.cli import analyze_cmd
 from raps_bringup.cli import main as cli
-from raps_bringup.run import config
-from raps_bringup.run import engine
+from raps_bringup.run import run_config
+from raps_bringup.run import inprocess_engine
 from raps_bringup.run import mission_check
 from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
@@ -44,7 +44,7 @@ PARSES = settings(max_examples=300, deadline=None, suppress_health_check=[Health
 RUNS = settings(max_examples=80, deadline=None, phases=(HypothesisPhase.explicit, HypothesisPhase.generate),
                 suppress_health_check=[HealthCheck.too_slow])
 RAW = load_parameter_file(vehicle_config())
-FIELDS = [(section, f) for section, cls in config.SECTIONS.items() for f in dataclasses.fields(cls) if f.init]
+FIELDS = [(section, f) for section, cls in run_config.SECTIONS.items() for f in dataclasses.fields(cls) if f.init]
 TINY = Mission("fuzz", (Phase(KIND_TRACTION, "run", speed_mps=2.0, distance_m=10.0),
                         Phase(KIND_EQUIPMENT, "lift", duration_s=3.0),
                         Phase(KIND_WORK_STOP, "work", duration_s=2.0)))
@@ -72,7 +72,7 @@ def test_any_configuration_value_is_validated_or_refused(field, value, how):
     else:
         raw[section][f.name + "_typo"] = value
     try:
-        cfg = config.config_from_mapping(raw, "fuzz.yaml")
+        cfg = run_config.config_from_mapping(raw, "fuzz.yaml")
     except ValueError as err:
         assert "fuzz.yaml" in str(err)
         return
@@ -84,7 +84,7 @@ def test_any_configuration_value_is_validated_or_refused(field, value, how):
                 if isinstance(x, float):
                     assert math.isfinite(x) and abs(x) <= MAX_MAGNITUDE
     back = yaml.load(param_file.parameter_text(cfg), Loader=NumberLoader)["/**"]["ros__parameters"]
-    assert config.config_from_mapping(back, "back").params == cfg.params
+    assert run_config.config_from_mapping(back, "back").params == cfg.params
 
 
 def _log_uniform(draw, lo: float, hi: float) -> float:
@@ -121,15 +121,15 @@ def _run_case(changes) -> str:
     for section, name, value in changes:
         raw[section][name] = value
     try:
-        cfg = config.config_from_mapping(raw, "fuzz.yaml")
-        engine.check_components(cfg, TINY)
+        cfg = run_config.config_from_mapping(raw, "fuzz.yaml")
+        inprocess_engine.check_components(cfg, TINY)
     except ValueError:
         return "refused"
     try:
-        series, kpis = engine.run(TINY, step_s=0.25, config=cfg)
-    except engine.MissionIncomplete:
+        series, kpis = inprocess_engine.run(TINY, step_s=0.25, config=cfg)
+    except inprocess_engine.MissionIncomplete:
         return "incomplete"
-    except engine.SimulationFailed:
+    except inprocess_engine.SimulationFailed:
         return "failed, named"
     problem = run_checks.result_problem(kpis)
     if problem is None:
@@ -184,7 +184,7 @@ def test_any_mission_file_is_bounded_or_refused(tmp_path_factory, phases, gradie
     except ValueError:
         return
     assert 0 < len(mission.phases) <= mission_check.MAX_PHASES
-    limit = engine.default_max_steps(mission, 0.1)
+    limit = inprocess_engine.default_max_steps(mission, 0.1)
     assert limit * 0.1 <= 4.0 * mission_check.MAX_MISSION_S + 600.0 * len(mission.phases) + 60.0
 
 

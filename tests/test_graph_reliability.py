@@ -18,8 +18,8 @@ import pytest
 import graph_testing as gt
 import ros_helpers
 from raps_bringup.dds import domain_lease
-from raps_bringup.run import engine
-from raps_bringup.run.config import load_config
+from raps_bringup.run import inprocess_engine
+from raps_bringup.run.run_config import load_config
 from raps_bringup.graph import graph_config
 from raps_bringup.dds import shm_cleanup
 
@@ -135,7 +135,7 @@ def test_runs_on_one_domain_never_corrupt_each_other(tmp_path):
     assert f"ROS_DOMAIN_ID {domain} is in use by pid" in stderr and "--domain-id auto" in stderr
     graph = gt.last_json(stdout)
     assert graph["ros_domain_id"] == domain and graph["mission_completed"] is True
-    _, alone = engine.run(str(mission))
+    _, alone = inprocess_engine.run(str(mission))
     for key in ("energy_consumed_kwh", "energy_traction_kwh", "sim_time_s", "soc_end"):
         assert graph[key] == pytest.approx(alone[key], rel=1e-9), key
 
@@ -203,9 +203,9 @@ def test_the_graph_stops_at_the_step_limit_of_the_inprocess_engine(tmp_path):
     assert "did not finish within its limit of 2640 steps of 0.25 s" in completed.stderr
     graph = gt.last_json(completed.stdout)
     assert graph["mission_completed"] is False and graph["sim_time_s"] == pytest.approx(660.0)
-    with pytest.raises(engine.MissionIncomplete) as info:
-        engine.run(str(mission), step_s=0.25)
-    partial = engine.run_kpis(info.value.series, 0.25, load_config(), 0.0, completed=False)
+    with pytest.raises(inprocess_engine.MissionIncomplete) as info:
+        inprocess_engine.run(str(mission), step_s=0.25)
+    partial = inprocess_engine.run_kpis(info.value.series, 0.25, load_config(), 0.0, completed=False)
     for key in ("energy_consumed_kwh", "energy_traction_kwh", "soc_end"):
         assert graph[key] == pytest.approx(partial[key], rel=1e-9), key
     analysed = ros_helpers.run(["python", "-m", "raps_bringup.cli", "analyze", str(out / "bag"), "--json"],

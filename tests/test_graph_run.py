@@ -8,7 +8,7 @@ import pytest
 import graph_testing as gt
 import ros_helpers
 from raps_bag import bag_reader
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 
 GRADIENT_PERMILLE = 10.0
 
@@ -26,7 +26,7 @@ def graph_run(tmp_path_factory):
 
 def test_graph_kpis_equal_inprocess_kpis(graph_run):
     mission, _, graph = graph_run
-    _, inprocess = engine.run(str(mission), gradient_permille=GRADIENT_PERMILLE)
+    _, inprocess = inprocess_engine.run(str(mission), gradient_permille=GRADIENT_PERMILLE)
     for key, value in inprocess.items():
         if key == "wall_time_s":
             continue

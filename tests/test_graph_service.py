@@ -20,8 +20,8 @@ from raps_bag import bag_reader
 from raps_bringup.graph.graph_config import vehicle_topic
 from raps_core import graph
 
-from raps_service import engine, service_kpi
-from raps_service.config import config_path, load_config
+from raps_service import service_engine, service_kpi
+from raps_service.service_config import config_path, load_config
 from raps_service.service_day import build_day
 
 SHORT_DAY = {"work_sites": 1, "stop_duration_s": 300.0}
@@ -43,7 +43,7 @@ def van_run(tmp_path_factory):
 
 def test_graph_kpis_equal_inprocess_kpis(van_run):
     config, _, kpis = van_run
-    _, inprocess = engine.run(config=load_config(config))
+    _, inprocess = service_engine.run(config=load_config(config))
     assert set(service_kpi.REQUIRED_KEYS) <= set(kpis)
     for key, value in inprocess.items():
         if key == "wall_time_s" or isinstance(value, dict):
@@ -74,7 +74,7 @@ def test_the_bag_holds_the_day_and_its_series_are_the_engine_s(van_run):
     assert counts["/diagnostics"] == 4 * (int(day.duration_s) + 1)     # four nodes at 1 Hz of sim time
     phases = bag_reader.read_messages(out / "bag", ["/mission/phase"])
     assert len(phases) == day.steps + 1
-    reference = engine.simulate(cfg, day=day)
+    reference = service_engine.simulate(cfg, day=day)
     for key, values in reference.items():
         np.testing.assert_array_equal(series[key], values, err_msg=key)
 

@@ -8,8 +8,8 @@ import pytest
 import graph_testing as gt
 import ros_helpers
 from raps_bag import bag_reader
-from raps_bringup.run import engine
-from raps_bringup.run.config import load_config
+from raps_bringup.run import inprocess_engine
+from raps_bringup.run.run_config import load_config
 
 NAMESPACES = ["/fleet/vehicle_1", "/fleet/vehicle_2", "/fleet/vehicle_3"]
 START_M = 250.0
@@ -24,7 +24,7 @@ def test_three_vehicles_each_equal_a_single_vehicle_run(tmp_path):
     document = gt.last_json(completed.stdout)
     assert sorted(document["vehicles"]) == NAMESPACES
     assert bag_reader.list_namespaces(out / "bag") == NAMESPACES
-    _, single = engine.run(str(mission))
+    _, single = inprocess_engine.run(str(mission))
     for ns in NAMESPACES:
         kpis = document["vehicles"][ns]
         for key in ("energy_consumed_kwh", "energy_traction_kwh", "energy_regen_kwh", "soc_end",
@@ -51,7 +51,7 @@ def test_a_fleet_vehicle_starts_at_its_own_chainage_in_both_engines(tmp_path):
     b, _ = bag_reader.read_series(out / "bag", "/b")
     assert a["odometry.position_m"][0] == 0.0 and b["odometry.position_m"][0] == START_M
     np.testing.assert_allclose(b["odometry.position_m"] - START_M, a["odometry.position_m"], atol=1e-9)
-    series, inprocess = engine.run(str(mission), config=load_config(
+    series, inprocess = inprocess_engine.run(str(mission), config=load_config(
         overrides={"vehicle": {"initial_position_m": START_M}}))
     assert series["odometry.position_m"][0] == START_M
     for key in ("energy_consumed_kwh", "energy_traction_kwh", "soc_end", "sim_time_s"):

@@ -45,7 +45,7 @@ def _expected_commands(argv: list[str], out: Path) -> list[list[str]]:
     if args.fleet:
         cfg = live.config_for(args, live.vehicles_of(args), out)
     elif args.vehicle != "apla100e":
-        from raps_service.config import load_config
+        from raps_service.service_config import load_config
         cfg = service_run.graph_config(load_config(args.vehicle), out, reliable=True)
     else:
         cfg, _ = orchestrator.config_from_args(args, out)

@@ -243,3 +243,17 @@ def test_no_module_outside_the_command_line_reads_a_parsed_namespace():
                     and node.args and isinstance(node.args[0], ast.Name) and node.args[0].id == "args"):
                 found.append(f"{path.relative_to(ROOT)}:{node.lineno}")
     assert not found, found
+
+
+# Module files whose name is a role every package may have, not a job.
+SHARED_BASENAMES = {"__init__", "__main__", "setup"}
+
+
+def test_no_two_modules_share_a_name():
+    """A module's name says its job: no two modules of the packages (tests aside) share a basename, so
+    ``engine`` or ``report`` in a traceback, an import or a search names one file."""
+    by_name: dict[str, list[str]] = {}
+    for path in module_files().values():
+        if path.stem not in SHARED_BASENAMES:
+            by_name.setdefault(path.stem, []).append(path.relative_to(SRC).as_posix())
+    assert {name: paths for name, paths in by_name.items() if len(paths) > 1} == {}

@@ -144,7 +144,7 @@ def test_a_service_node_bare_takes_the_service_vans_derived_parameters():
     """The battery node given only ``vehicle`` builds the van's pack (derived from ``ees``), as raps run's
     parameter file gives it."""
     from raps_service import node_parameters
-    from raps_service.config import load_config
+    from raps_service.service_config import load_config
     expected = node_parameters.sections(load_config("service_van"))["battery"]["capacity_ah"]
     code = ("import rclpy, sys; from raps_bms.battery_node import BatteryNode; rclpy.init(); "
             "n = BatteryNode(cli_args=['--ros-args', '-p', 'vehicle:=service_van']); "

@@ -13,7 +13,7 @@ import pytest
 import yaml
 
 from raps_bringup.cli import main as cli
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 from raps_bringup.run import run_checks
 from raps_core.parameters import load_parameter_file
 from raps_core.share import vehicle_config
@@ -196,7 +196,7 @@ def test_the_inprocess_engine_stops_at_the_step_limit_exit_3(capsys, tmp_path):
     never = _mission(tmp_path, "mission:\n  name: never\n  phases:\n"
                                "    - {kind: traction, name: far, speed_mps: 2.5, distance_m: 100000.0}\n")
     code, out, err = _raps(capsys, "run", "--engine", "inprocess", "--mission", never, "--step-s", "0.25", "--json")
-    assert code == engine.EXIT_MISSION_INCOMPLETE, err
+    assert code == inprocess_engine.EXIT_MISSION_INCOMPLETE, err
     assert "did not finish within its limit of 2640 steps of 0.25 s" in err and "Traceback" not in err
     kpis = json.loads(out.strip().splitlines()[-1])
     assert kpis["mission_completed"] is False and kpis["sim_time_s"] == pytest.approx(660.0)
@@ -210,20 +210,20 @@ LADDER_REFUSED = (0.5, 1.0, 2.0)
 
 @pytest.fixture(scope="module")
 def reference_kwh() -> dict:
-    return {g: engine.run("work_cycle_40min", gradient_permille=g, step_s=0.05)[1]["energy_consumed_kwh"]
+    return {g: inprocess_engine.run("work_cycle_40min", gradient_permille=g, step_s=0.05)[1]["energy_consumed_kwh"]
             for g in (0.0, -35.0)}
 
 
 @pytest.mark.parametrize("gradient, step_s", LADDER_ACCEPTED)
 def test_every_accepted_step_is_within_2_percent_of_the_smallest(reference_kwh, gradient, step_s):
-    _, kpis = engine.run("work_cycle_40min", gradient_permille=gradient, step_s=step_s)
+    _, kpis = inprocess_engine.run("work_cycle_40min", gradient_permille=gradient, step_s=step_s)
     assert kpis["energy_consumed_kwh"] == pytest.approx(reference_kwh[gradient], rel=0.02)
 
 
 @pytest.mark.parametrize("step_s", LADDER_REFUSED)
 def test_steps_beyond_the_converged_range_are_refused_in_both_engines(capsys, tmp_path, step_s):
     with pytest.raises(ValueError, match=r"step_s = .* is outside the allowed range \[0.001, 0.25\]"):
-        engine.run("work_cycle_40min", step_s=step_s)
+        inprocess_engine.run("work_cycle_40min", step_s=step_s)
     for engine_name in ("graph", "inprocess"):
         code, _, err = _raps(capsys, "run", "--engine", engine_name, "--step-s", str(step_s))
         _one_line_error(code, err, "--step-s")

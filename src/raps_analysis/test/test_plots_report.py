@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from raps_analysis import analysis, plots, report, sizing
+from raps_analysis import analysis, analysis_plots, analysis_report, sizing
 from raps_core.share import vehicle_config
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -27,8 +27,8 @@ def run(synthetic_run):
 def written(run, tmp_path_factory):
     series, reference, result = run
     out = tmp_path_factory.mktemp("run")
-    pngs = plots.plot_all(series, result, out / "plots", reference)
-    path = report.write_report(out / "report.md", result, pngs, sizing.size_from_file(CONFIG))
+    pngs = analysis_plots.plot_all(series, result, out / "plots", reference)
+    path = analysis_report.write_report(out / "report.md", result, pngs, sizing.size_from_file(CONFIG))
     return pngs, path
 
 
@@ -42,7 +42,7 @@ def test_every_plot_is_a_png(written):
 
 def test_no_error_plot_without_reference(run, tmp_path):
     series, _, _ = run
-    pngs = plots.plot_all(series, analysis.analyze(series), tmp_path)
+    pngs = analysis_plots.plot_all(series, analysis.analyze(series), tmp_path)
     assert "reference_errors" not in pngs
 
 
@@ -66,7 +66,7 @@ def test_report_holds_kpis_errors_sizing_and_seed_notes(written):
 
 
 def test_write_run_report_is_the_whole_chain(tmp_path, synthetic_run):
-    path = report.write_run_report(tmp_path, synthetic_run.series(), co2_kg_per_kg_fuel=3.16, config=CONFIG)
+    path = analysis_report.write_run_report(tmp_path, synthetic_run.series(), co2_kg_per_kg_fuel=3.16, config=CONFIG)
     assert path == tmp_path / "report.md"
     assert (tmp_path / "plots" / "speed_torque_power.png").is_file()
     assert "## Sizing (seed 002 eq. 14-25)" in path.read_text()
@@ -75,7 +75,7 @@ def test_write_run_report_is_the_whole_chain(tmp_path, synthetic_run):
 def test_plots_name_a_missing_signal(tmp_path, synthetic_run):
     series = {k: v for k, v in synthetic_run.series().items() if k != "drive_state.torque_nm"}
     with pytest.raises(analysis.SeriesError, match="drive_state.torque_nm"):
-        plots.plot_all(series, analysis.analyze(series), tmp_path)
+        analysis_plots.plot_all(series, analysis.analyze(series), tmp_path)
 
 
 def test_the_energy_flows_end_at_the_kpis_of_the_audit(run):
@@ -83,7 +83,7 @@ def test_the_energy_flows_end_at_the_kpis_of_the_audit(run):
     from raps_analysis import kpi
     series, _, _ = run
     k = kpi.compute(series, analysis.step_s(series["time_s"]))
-    flows = {name: values[-1] for name, values in plots.energy_flows_kwh(series).items()}
+    flows = {name: values[-1] for name, values in analysis_plots.energy_flows_kwh(series).items()}
     assert flows["traction (drive DC, motoring)"] == pytest.approx(k["energy_traction_kwh"])
     assert flows["auxiliaries + equipment"] == pytest.approx(k["energy_aux_kwh"])
     assert flows["regeneration (drive returned)"] == pytest.approx(k["energy_regen_generated_kwh"])
@@ -97,7 +97,7 @@ def test_the_efficiency_plot_marks_the_kpis_two_peaks(run):
     from raps_analysis import kpi
     series, _, _ = run
     k = kpi.compute(series, analysis.step_s(series["time_s"]))
-    peaks = plots.efficiency_peaks(series)
+    peaks = analysis_plots.efficiency_peaks(series)
     assert peaks["transient"][0] == k["peak_propulsion_efficiency"]
     assert np.isnan(k["propulsion_efficiency_steady_peak"]) or \
         peaks["steady"][0] == k["propulsion_efficiency_steady_peak"]
@@ -108,7 +108,7 @@ def test_phases_are_shaded_one_band_every_other_phase(run):
     series, _, _ = run
     phased = dict(series, **{"mission_phase.index": (np.asarray(series["time_s"]) // 50.0).astype(int)})
     fig, ax = plt.subplots()
-    n = plots.shade_phases(ax, phased)
+    n = analysis_plots.shade_phases(ax, phased)
     assert n == len(np.unique(phased["mission_phase.index"])) >= 3
     assert len(ax.patches) == n // 2
     plt.close(fig)

@@ -6,12 +6,12 @@ import argparse
 
 import pytest
 
-from raps_bringup.cli import bench, fleet_bench
+from raps_bringup.cli import bench_cmd, fleet_bench
 
 
 def test_fleet_sizes_and_layouts_parse():
     parser = argparse.ArgumentParser()
-    bench.add_arguments(parser)
+    bench_cmd.add_arguments(parser)
     args = parser.parse_args(["--only", "fleet", "--fleet-sizes", "1,50,100", "--fleet-layout", "composed"])
     assert args.fleet_sizes == (1, 50, 100) and args.fleet_layout == ["composed"]
     for bad in ("0", "1,x", "2000", ""):

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from raps_bringup.cli import main as cli
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 from raps_bringup.run import overrides
 from raps_bringup.run import run_inputs
 
@@ -96,8 +96,8 @@ def test_case_1_held_on_the_grade_mission_incomplete_exit_3(capsys):
     inputs = run_inputs.load(None, "work_cycle_40min", gradient_permille=35.0,
                              cli={"battery": {"initial_soc": 0.235}, "supervisor": {"genset_power_w": 0}})
     try:
-        series, _ = engine.simulate(inputs.config, inputs.mission, inputs.step_s)
-    except engine.MissionIncomplete as incomplete:
+        series, _ = inprocess_engine.simulate(inputs.config, inputs.mission, inputs.step_s)
+    except inprocess_engine.MissionIncomplete as incomplete:
         series = incomplete.series
     assert float(np.min(series["odometry.speed_mps"])) >= -0.01
 

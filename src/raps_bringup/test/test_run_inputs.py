@@ -8,7 +8,7 @@ import re
 import pytest
 import yaml
 
-from raps_bringup.run import config
+from raps_bringup.run import run_config
 from raps_bringup.run import mission_check
 from raps_bringup.graph import param_file
 from raps_core.parameters import (MAX_MAGNITUDE, NumberLoader, check_step_s, load_parameter_file,
@@ -34,8 +34,8 @@ def _write(tmp_path, raw, name="cfg.yaml"):
 
 
 def test_the_shipped_configuration_validates_whole():
-    cfg = config.load_config()
-    assert set(cfg.params) == set(config.SECTIONS) and cfg.step_s == 0.1
+    cfg = run_config.load_config()
+    assert set(cfg.params) == set(run_config.SECTIONS) and cfg.step_s == 0.1
 
 
 @pytest.mark.parametrize("change, message", [
@@ -60,7 +60,7 @@ def test_every_section_and_value_is_checked_before_anything_runs(tmp_path, chang
     change(raw)
     path = _write(tmp_path, raw)
     with pytest.raises(ValueError) as info:
-        config.load_config(path)
+        run_config.load_config(path)
     assert str(path) in str(info.value) and message in str(info.value)
 
 
@@ -82,7 +82,7 @@ def test_a_file_that_is_not_a_regular_file_or_too_big_is_refused(tmp_path):
     binary = tmp_path / "binary.yaml"
     binary.write_bytes(b"\xff\xfe\x00garbage")
     with pytest.raises(ValueError, match="not UTF-8 text"):
-        config.load_config(binary)
+        run_config.load_config(binary)
     deep = tmp_path / "deep.yaml"
     deep.write_text("a: " + "[" * 5000 + "]" * 5000)
     with pytest.raises(ValueError, match="nested too deeply|cannot read"):
@@ -90,7 +90,7 @@ def test_a_file_that_is_not_a_regular_file_or_too_big_is_refused(tmp_path):
 
 
 def test_the_nodes_get_every_value_in_a_form_rcl_types_as_its_field(tmp_path):
-    cfg = config.load_config()
+    cfg = run_config.load_config()
     text = param_file.parameter_text(cfg, {"mission": {"name": "m.yaml", "gradient_permille": 0.0}})
     # Read back (as a node's parser would, by value type): every value equal, floats as floats.
     back = yaml.load(text, Loader=NumberLoader)["/**"]["ros__parameters"]
@@ -106,7 +106,7 @@ def test_the_nodes_get_every_value_in_a_form_rcl_types_as_its_field(tmp_path):
     # Float fields are written with a point or an exponent, so rcl never types them as integers.
     mass = re.search(r"^\s+mass_kg: (\S+)$", text, re.MULTILINE).group(1)
     assert mass == repr(cfg.params["vehicle"].mass_kg) and ("." in mass or "e" in mass)
-    assert config.load_config(param_file.write(cfg, tmp_path)).params == cfg.params
+    assert run_config.load_config(param_file.write(cfg, tmp_path)).params == cfg.params
 
 
 def test_the_step_range_is_enforced_with_its_reason():

@@ -40,7 +40,7 @@ ROW = (("drive_command", signals.DriveCommand), ("power_flow", signals.PowerFlow
 
 
 def simulate(mission, *, dt_s, battery, bms, supervisor, max_steps=20000):
-    """The engine's loop (raps_bringup.run.engine.simulate): series of "<signal>.<field>" arrays."""
+    """The engine's loop (raps_bringup.run.inprocess_engine.simulate): series of "<signal>.<field>" arrays."""
     track = TrackParams(**{k: tuple(v) if isinstance(v, (list, tuple)) else v
                            for k, v in mission.track_parameters().items()})
     genset, chopper_model = DieselGenerator(GensetParams()), BrakingChopper(ChopperParams())

@@ -1,5 +1,5 @@
 # Fleet interface of one vehicle: the track on the site map, the chargers on the track, how tasks run.
-# ROS 2 parameter-file format (the task server's --params-file; raps_fleet.config.fleet_setup reads the
+# ROS 2 parameter-file format (the task server's --params-file; raps_fleet.fleet_config.fleet_setup reads the
 # same sections from a vehicle configuration). Every value carries its source or says "assumption".
 /**:
   ros__parameters:

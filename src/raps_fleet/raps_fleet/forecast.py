@@ -61,7 +61,8 @@ class VehicleModel:
 
     @classmethod
     def from_params(cls, params: Mapping[str, Any]) -> "VehicleModel":
-        """From parameter objects by section name (``raps_bringup.run.config.Config.params``) or raw mappings."""
+        """From parameter objects by section name (``raps_bringup.run.run_config.Config.params``) or
+        raw mappings."""
         built: dict[str, Any] = {}
         for section, kind in SECTIONS.items():
             value = params[section]

@@ -7,7 +7,7 @@ from pathlib import Path
 import pytest
 
 from raps_fleet.chargers import DEPOT, PLUG_IN
-from raps_fleet.config import fleet_setup, load_fleet_setup
+from raps_fleet.fleet_config import fleet_setup, load_fleet_setup
 from raps_fleet.tasks import Task, TaskStep
 
 FLEET_FILE = Path(__file__).resolve().parents[1] / "config" / "fleet.yaml"

@@ -32,10 +32,10 @@ USAGE_ERROR = 2
 
 def udds_current_a(capacity_ah: float | None = None) -> tuple[np.ndarray, float]:
     """The service van's pack current over its first UDDS leg, scaled to the cell, and the initial SOC."""
-    from raps_service import engine
+    from raps_service import service_engine
     from raps_service.service_day import KIND_WORK_SITE
     capacity_ah = cell_reference.CAPACITY_AH if capacity_ah is None else capacity_ah
-    series, _ = engine.run("service_van")
+    series, _ = service_engine.run("service_van")
     kind = series["day.kind"]
     first_site = int(np.argmax(kind == KIND_WORK_SITE))
     pack_a = series["pack.current_a"][1:first_site]

@@ -10,13 +10,13 @@ from __future__ import annotations
 from typing import Any, Mapping
 
 from raps_bms.bms import BmsParams
-from raps_service.config import POWERTRAIN_SECTIONS, SECTIONS, powertrain_from_sections
+from raps_service.service_config import POWERTRAIN_SECTIONS, SECTIONS, powertrain_from_sections
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.day_phase import PhasedSupervisor
 from raps_service.ees import PackBuild, build_pack
 from raps_service.powertrain import Powertrain
 from raps_service.service_day import build_day
-from raps_service.supervisor import Supervisor
+from raps_service.service_supervisor import Supervisor
 from raps_service.vehicle_body import VehicleBody
 
 _BODY_SECTIONS = {"vehicle": SECTIONS["vehicle"], "ees": SECTIONS["ees"], "bms": BmsParams}

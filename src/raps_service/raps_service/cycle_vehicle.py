@@ -6,7 +6,7 @@ through the vehicle body, eq. 3-1 .. 3-7); it has no inputs. The powertrain acco
 from __future__ import annotations
 
 from raps_service.service_day import DaySchedule
-from raps_service.signals import WheelDemand
+from raps_service.service_signals import WheelDemand
 from raps_service.vehicle_body import VehicleBody
 
 

@@ -26,7 +26,7 @@ from raps_lockstep.node import LockstepNode, Output, main as lockstep_main, sign
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.cycle_vehicle import CycleVehicle
-from raps_service.signals import WheelDemand
+from raps_service.service_signals import WheelDemand
 
 
 class CycleVehicleMonitor(diagnostics.Monitor):

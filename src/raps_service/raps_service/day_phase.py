@@ -19,8 +19,8 @@ import numpy as np
 from raps_core import signals as core_signals
 from raps_core.signals import MissionPhase
 from raps_service.service_day import KIND_WORK_SITE, DaySchedule
-from raps_service.signals import PowertrainState, RapsCommand
-from raps_service.supervisor import Supervisor, SupervisorState
+from raps_service.service_signals import PowertrainState, RapsCommand
+from raps_service.service_supervisor import Supervisor, SupervisorState
 
 MISSION_NAME = "service_day"
 NAN = math.nan
@@ -69,7 +69,7 @@ class DayPhases:
 
 
 class PhasedSupervisor:
-    """:class:`~raps_service.supervisor.Supervisor` with the day's phase added to its outputs.
+    """:class:`~raps_service.service_supervisor.Supervisor` with the day's phase added to its outputs.
 
     step(state, pack=, powertrain_state=, dt_s=) -> (state, (RapsCommand, PowerFlow, MissionPhase)).
     """

@@ -1,4 +1,4 @@
-"""One service day of the in-process engine, stepped in Jacobi lockstep (see raps_service.engine for the
+"""One service day of the in-process engine, stepped in Jacobi lockstep (see raps_service.service_engine for the
 scheme): :func:`simulate` and the ``day.*`` columns both engines' series carry (:func:`day_columns`).
 
 Its own module so that the KPIs (raps_service.saving_causes: the day without regeneration) can simulate a
@@ -15,11 +15,11 @@ import numpy as np
 
 from raps_bms.bms import Bms
 from raps_core import signals as core_signals
-from raps_service.config import ServiceConfig, build_body, build_powertrain
+from raps_service.service_config import ServiceConfig, build_body, build_powertrain
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.service_day import DaySchedule, build_day
-from raps_service.signals import PowertrainState, RapsCommand, WheelDemand
-from raps_service.supervisor import Supervisor
+from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_supervisor import Supervisor
 
 
 class _Columns:

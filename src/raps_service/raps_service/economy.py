@@ -1,6 +1,6 @@
 """A service vehicle's conventional fuel economy on the bare drive cycle, to check against a published figure.
 
-The vehicle without RAPS (the baseline of engine.py) drives one UDDS with no work sites and no auxiliary
+The vehicle without RAPS (the baseline of service_engine.py) drives one UDDS with no work sites and no auxiliary
 load beyond what its engine's idle figure already includes (EPA's city test runs with the accessories
 off), warm (the model has no cold start). Published figures to compare with (README):
 - service_van, the 2010 Ford Transit Connect: EPA 22 mpg city (Ford, 24 Feb 2009). The label is the 2008
@@ -16,7 +16,7 @@ import dataclasses
 
 import numpy as np
 
-from raps_service.config import ServiceConfig, load_config
+from raps_service.service_config import ServiceConfig, load_config
 from raps_service.day_sim import simulate
 from raps_service.service_day import build_day
 

@@ -16,7 +16,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from raps_service.config import SECTIONS, ServiceConfig, load_config
+from raps_service.service_config import SECTIONS, ServiceConfig, load_config
 
 
 def values(params: Any) -> dict[str, Any]:

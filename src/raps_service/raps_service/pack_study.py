@@ -16,7 +16,7 @@ from typing import Any, Mapping, Sequence
 
 from raps_analysis.packs import load_packs
 from raps_service import service_kpi
-from raps_service.config import ServiceConfig, load_config
+from raps_service.service_config import ServiceConfig, load_config
 from raps_service.ees import DOD_SOURCES, TEXT_DOD, EesParams
 from raps_service.day_sim import simulate
 from raps_service.service_day import build_day

@@ -36,7 +36,8 @@ from raps_core.signals import DriveState
 from raps_service.connection import Connection
 from raps_service.driveline import FinalDrive, Transmission
 from raps_service.generator import Generator
-from raps_service.signals import GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_signals import (GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, PowertrainState, RapsCommand,
+                                          WheelDemand)
 from raps_service.willans_engine import WillansEngine
 
 NAN = math.nan

@@ -24,7 +24,8 @@ from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.powertrain import Powertrain
-from raps_service.signals import GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_signals import (GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, PowertrainState, RapsCommand,
+                                          WheelDemand)
 
 _GENERATOR_MODES = {GEN_OFF: "off", GEN_REGEN: "regeneration", GEN_CHARGE: "engine charging",
                     GEN_AUX: "feeding the loads"}

@@ -25,7 +25,7 @@ from typing import Mapping
 import numpy as np
 
 from raps_service.day_sim import simulate
-from raps_service.signals import GEN_CHARGE
+from raps_service.service_signals import GEN_CHARGE
 
 KEYS = ("fuel_saved_anti_idling_kg", "fuel_saved_regen_kg", "fuel_saved_other_kg")
 

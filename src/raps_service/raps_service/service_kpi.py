@@ -1,7 +1,7 @@
 """KPIs and the energy audit of a service day, from the RAPS run's and the baseline's series.
 
 Samples k = 0 .. N at t_k = k·dt; powertrain sample k >= 1 covers the interval (t_k-1, t_k]; pack sample k
-served the generator power of powertrain sample k-1 and the loads of PowerFlow sample k-1 (engine.py).
+served the generator power of powertrain sample k-1 and the loads of PowerFlow sample k-1 (service_engine.py).
 
 Energy audit (FASTSim style, sources = sinks): over the day,
     Σ fuel + Σ pack source (ocv·I, + discharge) = Σ wheel + Σ powertrain losses + Σ pack R·I²
@@ -22,12 +22,12 @@ from typing import Any, Mapping
 import numpy as np
 
 from raps_analysis.kpi import print_table
-from raps_service.config import ServiceConfig
+from raps_service.service_config import ServiceConfig
 from raps_service.five_year import assess, plug_in_energy_kwh
 from raps_service.powertrain import LOSS_FIELDS
 from raps_service.saving_causes import breakdown
 from raps_service.service_day import DaySchedule
-from raps_service.signals import GEN_CHARGE, GEN_REGEN
+from raps_service.service_signals import GEN_CHARGE, GEN_REGEN
 from raps_core.units import J_PER_KWH
 
 LOG = logging.getLogger("raps.service_kpi")

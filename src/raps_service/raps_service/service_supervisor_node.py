@@ -24,7 +24,7 @@ from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_service import components
 from raps_service.day_phase import PhasedSupervisor
-from raps_service.signals import PowertrainState, RapsCommand
+from raps_service.service_signals import PowertrainState, RapsCommand
 
 
 class ServiceSupervisorMonitor(diagnostics.Monitor):

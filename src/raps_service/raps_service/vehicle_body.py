@@ -19,7 +19,7 @@ import math
 from dataclasses import dataclass
 
 from raps_core.parameters import param, validate
-from raps_service.signals import WheelDemand
+from raps_service.service_signals import WheelDemand
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from raps_service import economy
-from raps_service.config import load_config
+from raps_service.service_config import load_config
 from raps_service.willans_engine import RPM, WillansEngine
 
 

@@ -6,7 +6,7 @@ import pytest
 
 from raps_bms.battery_pack import BatteryPack
 from raps_bms.energy_soc import energy_soc, max_difference
-from raps_service.config import load_config
+from raps_service.service_config import load_config
 
 
 def test_energy_soc_by_hand():
@@ -22,8 +22,8 @@ def test_the_energy_and_charge_socs_differ_little_on_the_service_packs(vehicle):
     diff = max_difference(model.ocv_table_soc, model.ocv_table_v, floor, 1.0)
     assert diff < 0.02
     # The day's deepest discharge on either scale: same to within that difference.
-    from raps_service import engine
-    series, k = engine.run(vehicle, overrides={"day": {"work_sites": 2}})
+    from raps_service import service_engine
+    series, k = service_engine.run(vehicle, overrides={"day": {"work_sites": 2}})
     soc_min = float(np.min(series["pack.soc"]))
     soc_e_min = float(energy_soc(model.ocv_table_soc, model.ocv_table_v, soc_min))
     assert abs((1 - soc_e_min) - (1 - soc_min)) < 0.02

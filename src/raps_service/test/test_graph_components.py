@@ -13,11 +13,11 @@ from raps_bms.bms import Bms, BmsParams
 from raps_core import graph
 from raps_core.parameters import from_mapping, load_parameter_file
 from raps_core.signals import MissionPhase
-from raps_service import components, engine, node_parameters
-from raps_service.config import SECTIONS, load_config
+from raps_service import components, service_engine, node_parameters
+from raps_service.service_config import SECTIONS, load_config
 from raps_service.day_phase import DayPhases
 from raps_service.service_day import build_day
-from raps_service.signals import PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
 
 SHORT = {"day": {"work_sites": 2, "stop_duration_s": 120.0}}
 NODE_SECTIONS = {"cycle_vehicle": components.CYCLE_VEHICLE_SECTIONS, "powertrain": components.POWERTRAIN_SECTIONS,
@@ -59,7 +59,7 @@ def test_ros_values_keep_their_types():
 
 
 def _lockstep(vehicle, cycle, powertrain, supervisor, bms, steps):
-    """The four components as the graph steps them (Jacobi, raps_service.engine's order)."""
+    """The four components as the graph steps them (Jacobi, raps_service.service_engine's order)."""
     s_v, s_p, s_s, s_b = (c.initial_state() for c in (vehicle, powertrain, supervisor, bms))
     wheel = vehicle.initial_output(s_v)
     pt, drive = powertrain.initial_output(s_p)
@@ -91,7 +91,7 @@ def test_the_nodes_components_step_as_the_in_process_engine(vehicle, tmp_path):
                              components.powertrain(pick["powertrain"]),
                              components.supervisor(pick["service_supervisor"], dt),
                              Bms(pick["battery"]["battery"], pick["battery"]["bms"]), day.steps)
-    series = engine.simulate(cfg, day=day)
+    series = service_engine.simulate(cfg, day=day)
     for j, name in enumerate(("powertrain", "pack", "command")):
         for key in (k for k in series if k.startswith(name + ".")):
             got = np.array([float(getattr(row[j], key.split(".", 1)[1])) for row in rows])
@@ -128,7 +128,8 @@ def test_the_wiring_table_of_the_service_graph():
     series = {t.series: t for t in service.topics if t.series}
     assert set(series) == {"command", "power_flow", "wheel", "powertrain", "pack"}
     # The engine's series prefixes and the table's agree: the bag is read back into the same keys.
-    recorded = {k.split(".", 1)[0] for k in engine.simulate(load_config("service_van", SHORT), record=False) if "." in k}
+    simulated = service_engine.simulate(load_config("service_van", SHORT), record=False)
+    recorded = {k.split(".", 1)[0] for k in simulated if "." in k}
     assert recorded - {"day"} == set(series)
     for t, cls in ((series["wheel"], WheelDemand), (series["command"], RapsCommand),
                    (series["powertrain"], PowertrainState)):

@@ -12,7 +12,7 @@ from raps_service.connection import Connection, ConnectionParams
 from raps_service.driveline import FinalDrive, FinalDriveParams, Transmission, TransmissionParams
 from raps_service.generator import Generator, GeneratorParams
 from raps_service.powertrain import Powertrain, balance_residual_w
-from raps_service.signals import GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, RapsCommand
+from raps_service.service_signals import GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, RapsCommand
 from raps_service.vehicle_body import VehicleBody, VehicleParams
 from raps_service.willans_engine import RPM, EngineParams, WillansEngine
 

@@ -7,21 +7,21 @@ import numpy as np
 import pytest
 
 from raps_analysis.kpi import json_ready
-from raps_service import engine, service_kpi
-from raps_service import report as report_mod
-from raps_service.config import load_config
+from raps_service import service_engine, service_kpi
+from raps_service import service_report as report_mod
+from raps_service.service_config import load_config
 
 SHORT = {"day": {"work_sites": 1, "stop_duration_s": 900.0}}
 
 
 @pytest.fixture(scope="module")
 def van_day():
-    return engine.run("service_van")
+    return service_engine.run("service_van")
 
 
 @pytest.mark.parametrize("vehicle", ["service_van", "service_truck_pto"])
 def test_the_energy_balance_closes_on_every_run(vehicle, van_day):
-    series, kpis = van_day if vehicle == "service_van" else engine.run(vehicle, overrides=SHORT)
+    series, kpis = van_day if vehicle == "service_van" else service_engine.run(vehicle, overrides=SHORT)
     assert set(service_kpi.REQUIRED_KEYS) <= set(kpis)
     tolerance = service_kpi.BALANCE_TOLERANCE * kpis["energy_throughput_kwh"]
     assert abs(kpis["energy_balance_error_kwh"]) <= tolerance
@@ -66,8 +66,8 @@ def test_the_battery_takes_the_generator_power_one_step_later(van_day):
 
 
 def test_runs_are_deterministic_and_overrides_name_their_section():
-    _, a = engine.run("service_van", overrides=SHORT)
-    _, b = engine.run("service_van", overrides=SHORT)
+    _, a = service_engine.run("service_van", overrides=SHORT)
+    _, b = service_engine.run("service_van", overrides=SHORT)
     a.pop("wall_time_s"), b.pop("wall_time_s")
     assert json.dumps(json_ready(a), sort_keys=True) == json.dumps(json_ready(b),
                                                                                sort_keys=True)
@@ -80,8 +80,9 @@ def test_runs_are_deterministic_and_overrides_name_their_section():
 
 
 def test_a_dry_cell_pack_too_small_for_its_30_percent_dod_fails_the_verdict():
-    _, k = engine.run("service_van", overrides={"ees": {"pack": "EV12_140X DiscoverDryCell", "parallel_rows": 1},
-                                                "day": {"work_sites": 1, "stop_duration_s": 3600.0}})
+    _, k = service_engine.run("service_van",
+                              overrides={"ees": {"pack": "EV12_140X DiscoverDryCell", "parallel_rows": 1},
+                                         "day": {"work_sites": 1, "stop_duration_s": 3600.0}})
     five = k["five_year"]
     assert five["dod_limit"] == pytest.approx(0.3)
     assert k["soc_min"] >= 0.7 - 0.01                       # the BMS floor holds (the engine charges first)
@@ -101,6 +102,6 @@ def test_the_inprocess_run_prints_the_json_kpis_last_and_writes_the_report(capsy
 
 
 def test_benchmark_reports_steps_per_second_and_real_time_factor():
-    result = engine.benchmark("service_van", overrides=SHORT)
+    result = service_engine.benchmark("service_van", overrides=SHORT)
     assert result["steps"] == 2 * 1369 + 900
     assert result["steps_per_s"] > 1000.0 and result["real_time_factor"] > 1000.0

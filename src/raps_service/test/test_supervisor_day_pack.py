@@ -12,8 +12,8 @@ from raps_core import signals as core_signals
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.ees import EesParams, build_pack, load_units
 from raps_service.service_day import KIND_DRIVE, KIND_WORK_SITE, DayParams, build_day
-from raps_service.signals import PowertrainState
-from raps_service.supervisor import Supervisor, SupervisorParams
+from raps_service.service_signals import PowertrainState
+from raps_service.service_supervisor import Supervisor, SupervisorParams
 from raps_service.vehicle_body import VehicleBody, VehicleParams
 
 # A 60 s toy cycle: stand 5 s, accelerate to 10 m/s, cruise, brake to rest.

@@ -76,7 +76,7 @@ def _print_list() -> int:
 
 
 def main(args: argparse.Namespace) -> int:
-    from raps_study import report, runner
+    from raps_study import study_report, runner
     from raps_study import checks as study_checks
     from raps_study import study as study_mod
     if args.list:
@@ -113,8 +113,8 @@ def main(args: argparse.Namespace) -> int:
         return TERMINATED
     finally:
         signal.signal(signal.SIGTERM, previous)
-    path = report.write(study, outcome.rows, out_dir, outcome.manifest)
-    print(report.summary_text(study, outcome.rows, outcome.resumed))
+    path = study_report.write(study, outcome.rows, out_dir, outcome.manifest)
+    print(study_report.summary_text(study, outcome.rows, outcome.resumed))
     print(f"results {out_dir / 'results.parquet'}; report {path}; {outcome.wall_time_s:.1f} s wall "
           f"({outcome.cluster})")
     return 1 if outcome.lost else 0

@@ -1,4 +1,4 @@
-"""The APLA100-E in a study: :mod:`raps_bringup.run.engine` runs it, seed 002's sizing rules judge it.
+"""The APLA100-E in a study: :mod:`raps_bringup.run.inprocess_engine` runs it, seed 002's sizing rules judge it.
 
 A mission the supervisor aborts (no traction energy left, see raps_controller.supervisor) is a failed
 variant (:class:`IncompleteMission`), as is one the engine stops at its step limit. Besides the
@@ -36,7 +36,7 @@ RULE_GROUPS = {"motor": "motor", "inverter": "inverter", "battery": "battery", "
 EXTRA_KPIS = ("soc_min", "dod_reached", "energy_unserved_kwh", "energy_unabsorbed_kwh", "chopper_peak_power_w",
               "pack_peak_current_a", "sizing_ok", *(f"sizing_{g}_ok" for g in RULE_GROUPS), "sizing_shortfalls",
               "sizing_warnings", "battery_energy_installed_kwh", "battery_capacity_required_kwh")
-# The mission sets the track's gradient (engine.Components): a study varies mission.gradient_permille.
+# The mission sets the track's gradient (inprocess_engine.Components): a study varies mission.gradient_permille.
 NOT_SETTABLE = {"track.gradient_permille": MISSION_GRADIENT}
 
 
@@ -107,12 +107,12 @@ class Apla100eAdapter(VehicleAdapter):
         self._sections: dict[tuple[Any, ...], Any] = {}
 
     def engine(self) -> Any:
-        from raps_bringup.run import engine
-        return engine
+        from raps_bringup.run import inprocess_engine
+        return inprocess_engine
 
     def config_module(self) -> Any:
-        from raps_bringup.run import config
-        return config
+        from raps_bringup.run import run_config
+        return run_config
 
     def sections(self) -> tuple[str, ...]:
         return tuple(self.config_module().SECTIONS)

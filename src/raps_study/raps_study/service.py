@@ -1,4 +1,4 @@
-"""The service vehicles of seed 000 in a study: ``raps_service.engine`` runs the day with the RAPS and
+"""The service vehicles of seed 000 in a study: ``raps_service.service_engine`` runs the day with the RAPS and
 its idling baseline.
 
 The day is the configuration's ``day`` section (drive cycle, work sites, stop length, loads): a study
@@ -25,7 +25,7 @@ from raps_study.vehicles import MISSION_GRADIENT, MISSION_NAME, RunSpec, Vehicle
 
 SECTIONS_BESIDES = ("bms", "sim")
 # The sections only the RAPS reads: the baseline vehicle has no pack (no EES mass, no BMS) and its
-# supervisor leaves the engine on (raps_service.engine, "baseline"), and the prices enter the KPIs only.
+# supervisor leaves the engine on (raps_service.service_engine, "baseline"), and the prices enter the KPIs only.
 # The supervisor's section stays in the hash: the baseline's supervisor is built from it.
 RAPS_ONLY_SECTIONS = ("ees", "bms", "economics")
 # Baselines kept per process (a study has one or a few; ~10 MB each for a UDDS day at 1 s).
@@ -52,17 +52,17 @@ class ServiceVehicleAdapter(VehicleAdapter):
         self._days: dict[tuple[str, float], Any] = {}
         self._baselines: OrderedDict[str, Mapping[str, Any]] = OrderedDict()
         try:
-            import raps_service.config  # noqa: F401
+            import raps_service.service_config  # noqa: F401
         except ImportError as err:
             raise ValueError(f"vehicle {name} needs the package raps_service, which is not installed ({err})") from None
 
     def engine(self) -> Any:
-        from raps_service import engine
-        return engine
+        from raps_service import service_engine
+        return service_engine
 
     def _config(self) -> Any:
-        from raps_service import config
-        return config
+        from raps_service import service_config
+        return service_config
 
     def sections(self) -> tuple[str, ...]:
         return tuple(self._config().SECTIONS) + SECTIONS_BESIDES
@@ -74,7 +74,7 @@ class ServiceVehicleAdapter(VehicleAdapter):
         super().check_name(name)
 
     def configured(self, config_path: str | Path | None, overrides: Mapping[str, Mapping[str, Any]]) -> Any:
-        """The variant's ``ServiceConfig`` as ``raps_service.config.load_config`` builds it.
+        """The variant's ``ServiceConfig`` as ``raps_service.service_config.load_config`` builds it.
 
         Reading a configuration takes ~0.1 s (the file, Table 3-1, the unit figures), so the file is
         read once and each variant's sections are built from it with their parameter classes and put
@@ -104,9 +104,9 @@ class ServiceVehicleAdapter(VehicleAdapter):
                       mission: Any, gradient_permille: float | None, step_s: float | None) -> None:
         """The whole configuration (the pack built from Table 3-1) and the supervisor of the RAPS run
         built on it, whose SOC thresholds must fit between the pack's floor and full."""
-        from raps_service.config import build_body
+        from raps_service.service_config import build_body
         from raps_service.service_day import build_day
-        from raps_service.supervisor import Supervisor
+        from raps_service.service_supervisor import Supervisor
         cfg = self.configured(config_path, overrides)
         day_key = (repr(cfg.params["day"]), cfg.step_s)
         if day_key not in self._days:
@@ -124,7 +124,7 @@ class ServiceVehicleAdapter(VehicleAdapter):
         return None, "service day (the configuration's day section)"
 
     def run(self, spec: RunSpec) -> dict[str, Any]:
-        """``raps_service.engine.run``'s KPIs, with the idling baseline simulated once per baseline
+        """``raps_service.service_engine.run``'s KPIs, with the idling baseline simulated once per baseline
         configuration in this process (:meth:`baseline`): the variants of a pack study share it."""
         from raps_service import service_kpi
         from raps_service.service_day import build_day

@@ -30,8 +30,8 @@ def run_variant(spec: RunSpec) -> dict[str, Any]:
                            "worker": worker_name()}
     try:
         if spec.engine == "graph":
-            from raps_study import graph_run
-            kpis = graph_run.run(spec)
+            from raps_study import graph_variant
+            kpis = graph_variant.run(spec)
         else:
             kpis = adapter(spec.vehicle).run(spec)
         row.update(kpis)

@@ -5,8 +5,8 @@ that knows the vehicle's configuration sections, how a variant's parameters are 
 parameter dataclasses' own ranges, through the engine's ``load_config``), how its mission is
 resolved, and how a variant runs on a worker. The adapters of the vehicles:
 
-- ``apla100e``: :mod:`raps_study.railway`, engine :mod:`raps_bringup.run.engine`;
-- ``service_van``, ``service_truck_pto``: :mod:`raps_study.service`, engine ``raps_service.engine``.
+- ``apla100e``: :mod:`raps_study.railway`, engine :mod:`raps_bringup.run.inprocess_engine`;
+- ``service_van``, ``service_truck_pto``: :mod:`raps_study.service`, engine ``raps_service.service_engine``.
 
 Parameter names are the configuration's ``section.field`` (as ``--set`` takes them) plus a few that
 are not configuration values: ``vehicle``, ``mission.name`` (a mission name or file),

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from raps_study import ranking, report, results
+from raps_study import ranking, study_report, results
 from raps_study import checks as study_checks
 from raps_study import study as study_mod
 
@@ -68,14 +68,14 @@ def test_a_design_is_judged_by_its_worst_scenario(judged):
 def test_report_names_the_optimum_the_figures_and_every_failure(judged, tmp_path):
     rows = [row(0, 5.45, -35, 1.0, 0.1), row(1, 5.45, 35, 9.0, 0.4),
             row(2, 8.83, -35, 0.5, 0.1, status="lost")]
-    path = report.write(judged, rows, tmp_path, {"engine": "inprocess", "cluster": "test", "wall_time_s": 1.0})
+    path = study_report.write(judged, rows, tmp_path, {"engine": "inprocess", "cluster": "test", "wall_time_s": 1.0})
     text = path.read_text()
     assert "**chopper.resistance_ohm = 5.45 (variants 0, 1)**" in text
     assert "| 35 | 9 | 0.4 |" in text                      # the deciding scenario's figures
     assert "| 2 | chopper.resistance_ohm = 8.83, mission.gradient_permille = -35 | lost | boom |" in text
     for png in ("pareto.png", "heatmap_0_energy_consumed_kwh.png", "distribution_energy_consumed_kwh.png"):
         assert (tmp_path / png).stat().st_size > 0
-    summary = report.summary_text(judged, rows)
+    summary = study_report.summary_text(judged, rows)
     assert "3 variants: 2 ok, 0 error, 1 lost" in summary and "variant 2 lost: boom" in summary
 
 

@@ -1,8 +1,8 @@
 """A study of a service vehicle simulates the idling baseline once per baseline configuration, and its
-variants' KPIs are those of ``raps_service.engine.run``, which simulates it every time."""
+variants' KPIs are those of ``raps_service.service_engine.run``, which simulates it every time."""
 import math
 
-from raps_service import engine
+from raps_service import service_engine
 from raps_study.service import ServiceVehicleAdapter, derived
 from raps_study.vehicles import RunSpec
 
@@ -30,7 +30,7 @@ def same(a, b):
 
 def test_the_baseline_is_simulated_once_per_baseline_configuration(monkeypatch):
     calls = []
-    simulate = engine.simulate
+    simulate = service_engine.simulate
 
     def counting(cfg, *, baseline=False, **kwargs):
         calls.append(baseline)
@@ -42,7 +42,7 @@ def test_the_baseline_is_simulated_once_per_baseline_configuration(monkeypatch):
     # the pack and the prices leave the baseline as it was; the supervisor's section is hashed
     assert calls.count(True) == 2 and calls.count(False) == len(VARIANTS)
     for row, overrides in zip(rows, VARIANTS):
-        _, kpis = engine.run(vehicle="service_van", overrides=overrides)
+        _, kpis = service_engine.run(vehicle="service_van", overrides=overrides)
         expected = derived(kpis)
         for key in ("engine_wall_time_s",):
             row.pop(key), expected.pop(key)

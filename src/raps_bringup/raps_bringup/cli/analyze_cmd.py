@@ -22,7 +22,7 @@ from raps_core.parameters import read_text_file
 from raps_core.share import vehicle_config
 
 EXIT_DAMAGED = 1
-SERVICE_VEHICLES = ("service_truck_pto", "service_van")   # raps_service.config.VEHICLES
+SERVICE_VEHICLES = ("service_truck_pto", "service_van")   # raps_service.service_config.VEHICLES
 EXIT_MISSION_INCOMPLETE = 3
 MAX_REFERENCE_BYTES = 256 * 1024 * 1024
 
@@ -115,7 +115,7 @@ def mission_completed(series: dict) -> bool | None:
 
 def _config(args: argparse.Namespace):
     """The vehicle configuration of the run (``--config``) with ``--set``; CommandError naming the culprit."""
-    from raps_bringup.run.config import load_config
+    from raps_bringup.run.run_config import load_config
     try:
         return load_config(args.config, overrides=overrides.of(args.set))
     except ValueError as err:
@@ -201,14 +201,14 @@ def main(args: argparse.Namespace) -> int:
         notes.append(result["kpis"]["mission_outcome"])
     unwritten: list[tuple[Path, str]] = []
     if args.plots or args.report:
-        from raps_analysis import plots, report
+        from raps_analysis import analysis_plots, analysis_report
         plot_dir = Path(args.plots) if args.plots else Path(args.report).parent / "plots"
-        pngs = plots.plot_all(series, result, plot_dir, reference, failures=unwritten)
+        pngs = analysis_plots.plot_all(series, result, plot_dir, reference, failures=unwritten)
         if args.report:
             sizing_result, sizing_notes = _sizing_for_report(args.config)
             try:
-                report.write_report(args.report, result, pngs, sizing_result, title=f"RAPS analysis of {args.bag}",
-                                    notes=notes + sizing_notes)
+                analysis_report.write_report(args.report, result, pngs, sizing_result,
+                                             title=f"RAPS analysis of {args.bag}", notes=notes + sizing_notes)
             except OSError as err:
                 unwritten.append((Path(args.report), err.strerror or str(err)))
     if args.json:

@@ -22,7 +22,8 @@ SUBCOMMANDS: dict[str, tuple[str, str]] = {
     'analyze': ('raps_bringup.cli.analyze_cmd', 'analyse a recorded bag: KPIs, energy balance, plots, comparison of runs'),
     'size': ('raps_bringup.cli.size_cmd', 'size motor, inverter, battery and braking chopper (seed 002 eq. 14-25)'),
     'study': ('raps_study.cli', 'run a design study (grid, list or sample of variants) on Dask: results.parquet and a report'),
-    'bench': ('raps_bringup.cli.bench', 'print timings of the models, the engines and the bag code (never asserted on)'),
+    'bench': ('raps_bringup.cli.bench_cmd',
+              'print timings of the models, the engines and the bag code (never asserted on)'),
     'cells': ('raps_service.cells_cmd', "seed 000's cell models (Rint, Thevenin, dual polarisation) fitted on an HPPC test, compared"),
     'worker': ('raps_bringup.cli.worker_cmd', 'start a Dask worker for `raps study --scheduler` in this environment: raps worker tcp://HOST:PORT'),
 }

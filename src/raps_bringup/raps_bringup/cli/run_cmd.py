@@ -1,7 +1,7 @@
 """`raps run`: run one mission with the node graph (default) or the in-process engine.
 
 A thin dispatcher: it owns the command-line flags; ``raps_bringup.graph.orchestrator.main(args)`` (graph) and
-``raps_bringup.run.engine.main(args)`` (inprocess) do the work and return the exit status. Only the graph
+``raps_bringup.run.inprocess_engine.main(args)`` (inprocess) do the work and return the exit status. Only the graph
 run imports rclpy, so an in-process run never loads it.
 """
 
@@ -14,7 +14,7 @@ import os
 
 from raps_bringup import CommandError
 from raps_bringup.dds import domain_lease
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 from raps_bringup.graph import orchestrator
 from raps_bringup.run import overrides
 from raps_bringup.run.arguments import positive_int
@@ -24,7 +24,7 @@ from raps_core.parameters import STEP_S_RANGE
 
 ENGINES = {
     'graph': orchestrator,
-    'inprocess': engine,
+    'inprocess': inprocess_engine,
 }
 
 

@@ -23,8 +23,8 @@ EXIT_DAY_INCOMPLETE = 3
 
 def main(args: argparse.Namespace) -> int:
     from raps_analysis.kpi import json_ready
-    from raps_service import engine, service_kpi
-    from raps_service.config import load_config
+    from raps_service import service_engine, service_kpi
+    from raps_service.service_config import load_config
     from raps_service.service_day import build_day
     try:
         cfg = load_config(args.config or args.vehicle,
@@ -38,7 +38,7 @@ def main(args: argparse.Namespace) -> int:
         raise CommandError(str(err)) from None
     recorded = len(series["time_s"])
     complete = recorded == day.steps + 1
-    base = engine.simulate(cfg, baseline=True, day=day)
+    base = service_engine.simulate(cfg, baseline=True, day=day)
     if not complete:
         # The baseline over the same part of the day, so that savings compare like with like.
         base = {key: value[:recorded] if np.ndim(value) == 1 and len(value) == day.steps + 1 else value
@@ -46,7 +46,7 @@ def main(args: argparse.Namespace) -> int:
     kpis = service_kpi.compute(series, base, cfg, day)
     kpis["mission_completed"] = complete
     if args.report or args.plots:
-        from raps_service.report import write_report
+        from raps_service.service_report import write_report
         folder = Path(args.report).parent if args.report else Path(args.plots)
         print(f"report: {write_report(folder, {**series, **{f'baseline.{k}': v for k, v in base.items()}}, kpis, cfg)}")
     if args.json:

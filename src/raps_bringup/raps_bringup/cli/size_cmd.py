@@ -40,7 +40,7 @@ def size_config(config: str, changes: dict | None = None) -> tuple[dict, sizing.
     first; a configuration that cannot be sized is a CommandError."""
     try:
         if changes:
-            from raps_bringup.run.config import load_config
+            from raps_bringup.run.run_config import load_config
             load_config(config, overrides=changes)
         return sizing.size_file(config, overrides=changes)
     except ValueError as err:
@@ -98,7 +98,7 @@ def print_packs(options: list[pack_catalogue.PackOption], energy_kwh: float, bus
 
 def size_service(args: argparse.Namespace) -> int:
     """``raps size --vehicle service_*``: the Table 3-1 packs on the vehicle's service day."""
-    from raps_service.config import load_config
+    from raps_service.service_config import load_config
     from raps_service.pack_study import study, table_lines
     try:
         cfg = load_config(args.config or args.vehicle,

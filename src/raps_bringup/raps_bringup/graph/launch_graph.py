@@ -84,7 +84,7 @@ def graph_config(vehicle: str, out_dir: Path, *, mission: str | None = None, nam
         cfg = live.config_for(options, live.vehicles_of(options), out_dir)
     elif graph.GRAPHS.get(vehicle) is graph.SERVICE:
         from raps_bringup.graph import service_run
-        from raps_service.config import load_config
+        from raps_service.service_config import load_config
         cfg = service_run.graph_config(load_config(vehicle), out_dir, reliable=True, namespaces=options.namespaces)
     elif vehicle in graph.GRAPHS:
         from raps_bringup.graph import orchestrator

@@ -35,7 +35,7 @@ from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
 from raps_bringup.graph import run_report
 from raps_bringup.dds import shutdown
-from raps_bringup.run.engine import EXIT_MISSION_INCOMPLETE, check_components, default_max_steps
+from raps_bringup.run.inprocess_engine import EXIT_MISSION_INCOMPLETE, check_components, default_max_steps
 from raps_bringup.run.fleet_file import FleetVehicle
 from raps_bringup.graph.graph_config import DEFAULT_WINDOW, GraphConfig, SideNode
 from raps_bringup.graph.graph_run import run_graph
@@ -74,7 +74,7 @@ def _vehicle_dir(out_dir: Path, namespace: str) -> Path:
 
 def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of a live or fleet run; writes each vehicle's parameter, mission and task files."""
-    from raps_fleet.config import default_fleet_file
+    from raps_fleet.fleet_config import default_fleet_file
     from raps_fleet.task_list import task_list_text
     live = bool(args.live)
     files: dict[str, Path] = {}

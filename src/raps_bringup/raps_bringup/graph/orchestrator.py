@@ -31,8 +31,8 @@ from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
 from raps_bringup.graph import run_report
-from raps_bringup.run.config import Config
-from raps_bringup.run.engine import (EXIT_MISSION_INCOMPLETE, check_components, default_max_steps,
+from raps_bringup.run.run_config import Config
+from raps_bringup.run.inprocess_engine import (EXIT_MISSION_INCOMPLETE, check_components, default_max_steps,
                                  incomplete_message)
 from raps_bringup.graph import graph_processes
 from raps_bringup.dds import shutdown

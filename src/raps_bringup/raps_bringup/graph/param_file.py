@@ -1,6 +1,6 @@
 """The parameter file the graph's nodes get: the validated configuration, written for rcl to read back.
 
-The orchestrator parses the vehicle YAML once (PyYAML, :mod:`raps_bringup.run.config`), validates all
+The orchestrator parses the vehicle YAML once (PyYAML, :mod:`raps_bringup.run.run_config`), validates all
 of it, and hands every node this file instead of the original, so the nodes' parser (rcl's YAML
 parameter parser, which types a scalar by trying integer, then double, then string) and PyYAML can
 never disagree: ``1.0e300`` is a string to PyYAML's YAML 1.1 and a double to rcl, ``010`` an octal 8
@@ -17,7 +17,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping
 
-from raps_bringup.run.config import Config
+from raps_bringup.run.run_config import Config
 
 FILE_NAME = "parameters.yaml"
 

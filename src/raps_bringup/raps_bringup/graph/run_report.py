@@ -1,17 +1,17 @@
 """What a graph run leaves besides its bag: each vehicle's series read back and its KPIs, the report.
 
 The series are read from the bag (the code path ``raps analyze`` takes), so the KPIs printed are
-the recording's; the report is raps_analysis.report's, one per vehicle.
+the recording's; the report is raps_analysis.analysis_report's, one per vehicle.
 """
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
-from raps_analysis import report
+from raps_analysis import analysis_report
 from raps_analysis.run_kpis import run_kpis
 from raps_bag import bag_reader
-from raps_bringup.run.config import load_config
+from raps_bringup.run.run_config import load_config
 from raps_bringup.graph.graph_config import GraphConfig
 
 
@@ -39,6 +39,6 @@ def write_report(out_dir: Path, cfg: GraphConfig, namespace: str, series: dict[s
     """The run report of one vehicle (Markdown with plots); its path. ``notes`` go into it (the ROS
     domain, a mission that did not finish)."""
     title = f"RAPS run report: {mission_name} (node graph{', ' + namespace if namespace else ''})"
-    return report.write_run_report(report_dir(out_dir, cfg, namespace), series,
-                                   co2_kg_per_kg_fuel=co2_factor(cfg.params_file),
-                                   config=cfg.params_file, title=title, notes=notes, day=day)
+    return analysis_report.write_run_report(report_dir(out_dir, cfg, namespace), series,
+                                            co2_kg_per_kg_fuel=co2_factor(cfg.params_file),
+                                            config=cfg.params_file, title=title, notes=notes, day=day)

@@ -1,5 +1,5 @@
 """``raps run --vehicle service_van|service_truck_pto``: a service day through the node graph (default) or
-in-process (``--engine inprocess``: ``raps_service.report.run_and_report``).
+in-process (``--engine inprocess``: ``raps_service.service_report.run_and_report``).
 
 The graph is ``raps_core.graph.SERVICE`` (cycle vehicle, powertrain, raps_bms battery, supervisor) on the
 lockstep protocol of the APLA100-E's, started by :func:`raps_bringup.graph.graph_run.run_graph` with the node
@@ -30,8 +30,8 @@ from raps_bringup.graph.graph_run import run_graph
 from raps_core import graph
 from raps_bringup.run.options import RunOptions
 from raps_analysis.kpi import json_ready
-from raps_service import engine, node_parameters, service_kpi
-from raps_service.config import ServiceConfig, load_config
+from raps_service import service_engine, node_parameters, service_kpi
+from raps_service.service_config import ServiceConfig, load_config
 from raps_service.service_day import build_day
 
 PARAMETER_FILE = "parameters.yaml"
@@ -64,7 +64,7 @@ def run_day(cfg: ServiceConfig, out_dir: Path, **options: Any
     if result.status != "finished":
         return result, gcfg, {}
     day = build_day(cfg.params["day"], cfg.step_s)
-    base = engine.simulate(cfg, baseline=True, day=day)
+    base = service_engine.simulate(cfg, baseline=True, day=day)
     runs = {}
     for ns in gcfg.namespaces:
         series, _meta = service_series.read(gcfg.bag_dir, ns, day)
@@ -94,7 +94,7 @@ def main(args: RunOptions) -> int:
     except ValueError as err:
         raise CommandError(str(err)) from None
     if args.engine == "inprocess":
-        from raps_service.report import run_and_report
+        from raps_service.service_report import run_and_report
         run_and_report(cfg, args.out, packs=args.packs, as_json=args.json)
         return 0
     out_dir = Path(args.out) if args.out else \
@@ -133,7 +133,7 @@ def _report(args: RunOptions, result: RunResult, gcfg: GraphConfig,
               f"node logs in {gcfg.log_dir}", file=sys.stderr)
         return result.exit_code
     from raps_service.pack_study import study
-    from raps_service.report import write_report
+    from raps_service.service_report import write_report
     rows = study(cfg) if args.packs else None
     for ns, (series, kpis) in runs.items():
         if len(runs) > 1:

@@ -14,7 +14,7 @@ from typing import Any, Mapping
 
 from raps_bringup.run import mission_check
 from raps_bringup.run import overrides
-from raps_bringup.run.config import Config, load_config
+from raps_bringup.run.run_config import Config, load_config
 from raps_controller.mission import Mission, check_step
 from raps_core.parameters import check_step_s
 from raps_core.share import vehicle_config

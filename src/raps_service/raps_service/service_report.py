@@ -13,10 +13,10 @@ import numpy as np
 from raps_analysis.packs import load_packs, table_discrepancies
 from raps_analysis.kpi import json_ready
 from raps_service import service_kpi
-from raps_service.config import ServiceConfig
-from raps_service.engine import run
+from raps_service.service_config import ServiceConfig
+from raps_service.service_engine import run
 from raps_service.pack_study import study, table_lines
-from raps_service.plots import plot_all
+from raps_service.service_plots import plot_all
 from raps_service.powertrain import LOSS_FIELDS
 from raps_service.service_kpi import J_PER_KWH
 

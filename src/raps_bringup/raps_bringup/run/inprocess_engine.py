@@ -37,7 +37,7 @@ from raps_bringup.run import mission_check
 from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
 # load_config and Config are part of this module's interface: callers run what they load.
-from raps_bringup.run.config import Config, load_config
+from raps_bringup.run.run_config import Config, load_config
 from raps_controller.inprocess_loop import Lockstep, Rows
 from raps_controller.loads import Loads
 from raps_controller.mission import KIND_TRACTION, Mission
@@ -243,16 +243,16 @@ def main(args: RunOptions) -> int:
         print(f"raps run: {problem}", file=sys.stderr)
         status = status or run_checks.EXIT_RESULT_CHECK
     if out is not None:
-        from raps_analysis import report
+        from raps_analysis import analysis_report
         from raps_core.share import vehicle_config
         try:
-            path = report.write_run_report(
+            path = analysis_report.write_run_report(
                 out, series, co2_kg_per_kg_fuel=cfg.params["genset"].co2_per_fuel_kgpkg,
                 config=args.config or vehicle_config(), title=f"RAPS run report: {mission.name} (in-process)",
                 notes=[] if kpis["mission_completed"] else [kpis["mission_outcome"]],
                 day=cfg.extra.get("duty_day"))
             print(f"report {path}")
-        except report.UnwrittenFiles as unwritten:   # a full disk: the KPIs below are still printed
+        except analysis_report.UnwrittenFiles as unwritten:   # a full disk: the KPIs below are still printed
             for line in unwritten.lines():
                 print(f"raps run: {line}", file=sys.stderr)
             status = status or run_checks.EXIT_RESULT_CHECK

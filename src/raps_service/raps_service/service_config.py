@@ -19,7 +19,7 @@ from raps_service.five_year import EconomicsParams
 from raps_service.generator import Generator, GeneratorParams, PowerElectronicsParams
 from raps_service.powertrain import Powertrain
 from raps_service.service_day import DayParams
-from raps_service.supervisor import SupervisorParams
+from raps_service.service_supervisor import SupervisorParams
 from raps_service.vehicle_body import VehicleBody, VehicleParams
 from raps_service.willans_engine import EngineParams, WillansEngine
 

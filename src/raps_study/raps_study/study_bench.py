@@ -2,7 +2,7 @@
 
 The same variants (the 40-min work cycle at gradients spread over ±10 ‰) run four ways:
 
-- bare: ``config.load_config`` + ``engine.run`` in one loop in this process, nothing else;
+- bare: ``run_config.load_config`` + ``inprocess_engine.run`` in one loop in this process, nothing else;
 - the study's task (:func:`raps_study.task.run_variant`) in the same loop: the per-variant machinery
   (mission document, extra KPIs, sizing verdicts, row) without any cluster, compared by CPU time;
 - on a Dask ``LocalCluster`` of 1 and of 2 worker processes, submitted and collected as
@@ -48,14 +48,14 @@ def bench_specs(n: int, mission: str) -> list[RunSpec]:
 
 def bare(specs: Sequence[RunSpec]) -> tuple[float, float]:
     """(wall, CPU) time of the engine alone over ``specs`` (configuration built per variant, as a user would)."""
-    from raps_bringup.run import engine
-    from raps_bringup.run.config import load_config
+    from raps_bringup.run import inprocess_engine
+    from raps_bringup.run.run_config import load_config
     from raps_controller.mission import mission_from_mapping
     missions = [mission_from_mapping(s.mission, s.mission_ref) for s in specs]
     start, cpu = time.perf_counter(), time.process_time()
     for spec, mission in zip(specs, missions):
         cfg = load_config(spec.config_path, overrides=spec.overrides)
-        engine.run(mission, gradient_permille=spec.gradient_permille, config=cfg)
+        inprocess_engine.run(mission, gradient_permille=spec.gradient_permille, config=cfg)
     return time.perf_counter() - start, time.process_time() - cpu
 
 

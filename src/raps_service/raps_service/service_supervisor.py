@@ -28,7 +28,7 @@ from dataclasses import dataclass
 from raps_core import signals as core_signals
 from raps_core.parameters import param, validate
 from raps_service.service_day import KIND_WORK_SITE, DaySchedule
-from raps_service.signals import PowertrainState, RapsCommand
+from raps_service.service_signals import PowertrainState, RapsCommand
 from raps_service.vehicle_body import VehicleBody
 
 

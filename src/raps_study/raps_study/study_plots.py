@@ -11,7 +11,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen before pyplot loads)
 import numpy as np  # noqa: E402
 
-from raps_analysis.plots import save  # noqa: E402
+from raps_analysis.analysis_plots import save  # noqa: E402
 from raps_study import ranking  # noqa: E402
 from raps_study.study import Heatmap, Pareto, Study  # noqa: E402
 

@@ -11,9 +11,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from raps_analysis.plots import save  # noqa: E402
-from raps_service.config import ServiceConfig, build_powertrain  # noqa: E402
-from raps_service.signals import GEN_CHARGE, GEN_REGEN  # noqa: E402
+from raps_analysis.analysis_plots import save  # noqa: E402
+from raps_service.service_config import ServiceConfig, build_powertrain  # noqa: E402
+from raps_service.service_signals import GEN_CHARGE, GEN_REGEN  # noqa: E402
 from raps_service.willans_engine import RPM  # noqa: E402
 
 

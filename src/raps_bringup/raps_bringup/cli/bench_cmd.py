@@ -61,16 +61,16 @@ def inprocess_figures(mission: str = "shift_2h", step_s: float = 0.1,
                       changes: dict | None = None) -> dict[str, Any]:
     """Wall (and CPU) time of one in-process run, recording included, and of one without recording
     (the configuration is loaded outside the timing); ``changes``: ``--set``/``--initial-soc``."""
-    from raps_bringup.run import engine
+    from raps_bringup.run import inprocess_engine
     from raps_bringup.run import run_inputs
     inputs = run_inputs.load(None, mission, step_s=step_s, cli=changes)
     cfg, m = inputs.config, inputs.mission
     start, cpu_start = time.perf_counter(), time.process_time()
-    series, steps = engine.simulate(cfg, m, step_s)
+    series, steps = inprocess_engine.simulate(cfg, m, step_s)
     wall, cpu = time.perf_counter() - start, time.process_time() - cpu_start
     sim = float(series["time_s"][-1])
     start = time.perf_counter()
-    engine.simulate(cfg, m, step_s, record=False)
+    inprocess_engine.simulate(cfg, m, step_s, record=False)
     wall_bare = time.perf_counter() - start
     # CPU time too: on a shared machine the wall time also counts the other jobs' turns.
     return {"mission": m.name, "step_s": step_s, "steps": steps, "sim_time_s": sim, "wall_time_s": wall,
@@ -127,7 +127,7 @@ def main(args: argparse.Namespace) -> int:
             from raps_bringup.run import run_inputs
             run_inputs.load(None, args.mission, step_s=args.step_s, cli=changes)
         if "service" in parts:
-            from raps_service.config import load_config as load_service_config
+            from raps_service.service_config import load_config as load_service_config
             load_service_config(args.vehicle, service_changes)
     except ValueError as err:
         raise CommandError(str(err)) from None
@@ -147,12 +147,12 @@ def main(args: argparse.Namespace) -> int:
         n_steps = int(round(7200.0 / args.step_s))
         results["bag"] = _timed("bag read", benchmark.benchmark_read, n_steps)
     if "service" in parts:
-        from raps_service import engine as service_engine
+        from raps_service import service_engine
         results["service"] = _timed("backward-looking engine, UDDS service day",
                                     lambda: service_engine.benchmark(args.vehicle, service_changes))
     if "study" in parts:
         # raps_study builds on raps_bringup, so it is imported only for its part.
-        from raps_study import bench as study_bench
+        from raps_study import study_bench
         results["study"] = _timed("design study: 1 and 2 Dask workers, bare runs, a process pool",
                                   study_bench.benchmark)
     if "fleet" in parts:

@@ -25,7 +25,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from raps_service import service_kpi
-from raps_service.config import ServiceConfig, load_config
+from raps_service.service_config import ServiceConfig, load_config
 from raps_service.day_sim import simulate
 from raps_service.service_day import DaySchedule, build_day
 

@@ -176,12 +176,12 @@ def _constraints(study: Study, rows: Sequence[Mapping[str, Any]]) -> list[str]:
 
 
 def _pareto(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Path) -> list[str]:
-    from raps_study import plots
+    from raps_study import study_plots
     p = study.pareto
     if p is None:
         return []
     pool, front = ranking.pareto_rows(study, rows, p)
-    png = plots.pareto(study, rows, p, out_dir / "pareto.png")
+    png = study_plots.pareto(study, rows, p, out_dir / "pareto.png")
     inputs = ranking.varying(study, rows) or list(study.display_columns)
     lines = ["## Pareto front", "", f"{p.x} ({p.x_sense}) against {p.y} ({p.y_sense}): {len(front)} of "
              f"{len(pool)} feasible variants are not dominated.", "", f"![Pareto front]({png.name})", ""]
@@ -190,12 +190,12 @@ def _pareto(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Path) -> l
 
 
 def _heatmaps(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Path) -> list[str]:
-    from raps_study import plots
+    from raps_study import study_plots
     if not study.heatmaps:
         return []
     lines = ["## Heat maps", ""]
     for i, h in enumerate(study.heatmaps):
-        png = plots.heatmap(study, rows, h, out_dir / f"heatmap_{i}_{h.kpi}.png")
+        png = study_plots.heatmap(study, rows, h, out_dir / f"heatmap_{i}_{h.kpi}.png")
         where = ", ".join(f"{k} = {v}" for k, v in h.where.items())
         lines += [f"{h.kpi} ({h.aggregate} over the other inputs" + (f"; {where}" if where else "") + f") over "
                   f"{h.x} × {h.y}:", "", f"![{h.kpi}]({png.name})", ""]
@@ -203,7 +203,7 @@ def _heatmaps(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Path) ->
 
 
 def _distributions(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Path) -> list[str]:
-    from raps_study import plots
+    from raps_study import study_plots
     if not study.distributions:
         return []
     keys = ["n", "mean", "std", "min", *(f"p{p:g}" for p in ranking.PERCENTILES), "max"]
@@ -212,7 +212,7 @@ def _distributions(study: Study, rows: Sequence[Mapping[str, Any]], out_dir: Pat
     for kpi in study.distributions:
         stats = ranking.statistics([r.get(kpi) for r in ranking.ok_rows(rows)])
         body.append([kpi, *(stats.get(k) for k in keys)])
-        pngs.append(plots.distribution(study, rows, kpi, out_dir / f"distribution_{kpi}.png"))
+        pngs.append(study_plots.distribution(study, rows, kpi, out_dir / f"distribution_{kpi}.png"))
     lines = ["## Distributions", ""] + table(["KPI", *keys], body)
     return lines + [line for png in pngs for line in (f"![{png.stem}]({png.name})", "")]
 

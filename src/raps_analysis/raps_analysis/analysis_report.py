@@ -171,7 +171,7 @@ def write_run_report(out_dir: str | Path, series: Mapping[str, Any], *, co2_kg_p
 
     ``day``: the duty day (raps_analysis.duty_day.DutyDay) the battery life is counted for; default the
     ``duty_day`` section of ``config``."""
-    from raps_analysis import analysis, duty_day, plots, sizing
+    from raps_analysis import analysis, analysis_plots, duty_day, sizing
     out_dir = Path(out_dir)
     if day is None:
         try:
@@ -180,7 +180,7 @@ def write_run_report(out_dir: str | Path, series: Mapping[str, Any], *, co2_kg_p
             day = None
     result = analysis.analyze(series, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel, day=day)
     failures: list[tuple[Path, str]] = []
-    pngs = plots.plot_all(series, result, out_dir / "plots", failures=failures)
+    pngs = analysis_plots.plot_all(series, result, out_dir / "plots", failures=failures)
     try:
         sized = sizing.size_from_file(config)
         extra: list[str] = []
