@@ -1,6 +1,6 @@
 """The in-process engine's lockstep loop and its recording, compiled with the supervisor (mypyc).
 
-``raps_bringup.engine.simulate`` builds the components and turns the recorded rows into series; the
+``raps_bringup.run.inprocess_engine.simulate`` builds the components and turns the recorded rows into series; the
 loop is here so that mypyc compiles it: interpreted, each step's five calls, their keyword arguments
 and the recording cost more than the supervisor and the plant models together (docs/PERFORMANCE.md,
 2026-12-24). The step is the engine's (docs/DESIGN.md, "Components and their step"): every output at
