@@ -32,7 +32,7 @@ from raps_bringup.cli import analyze_cmd
 from raps_bringup.cli import main as cli
 from raps_bringup.run import run_config
 from raps_bringup.run import inprocess_engine
-from raps_bringup.run import mission_check
+from raps_controller import mission_file
 from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
 from raps_controller.mission import KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission, Phase
@@ -180,12 +180,12 @@ def test_any_mission_file_is_bounded_or_refused(tmp_path_factory, phases, gradie
     path = tmp_path_factory.mktemp("missions") / "m.yaml"
     path.write_text(yaml.safe_dump({"mission": {"name": "fuzz", "phases": phases, "gradient_permille": gradient}}))
     try:
-        mission = mission_check.resolve(str(path)).mission
+        mission = mission_file.resolve(str(path)).mission
     except ValueError:
         return
-    assert 0 < len(mission.phases) <= mission_check.MAX_PHASES
+    assert 0 < len(mission.phases) <= mission_file.MAX_PHASES
     limit = inprocess_engine.default_max_steps(mission, 0.1)
-    assert limit * 0.1 <= 4.0 * mission_check.MAX_MISSION_S + 600.0 * len(mission.phases) + 60.0
+    assert limit * 0.1 <= 4.0 * mission_file.MAX_MISSION_S + 600.0 * len(mission.phases) + 60.0
 
 
 cli_text = st.one_of(st.sampled_from(["0", "-1", "1e300", "1e-9", "nan", "inf", "abc", "", "0.5", "auto",

@@ -27,7 +27,8 @@ from raps_msgs.msg import DriveCommand, MissionPhase, PackState, PowerFlow, Task
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 from raps_controller.loads import LoadParams, Loads
-from raps_controller.mission import DEFAULT_MISSION, resolve_mission
+from raps_controller import mission_file
+from raps_controller.mission import DEFAULT_MISSION
 from raps_controller.supervisor import ABORTED, EnergySupervisor, SupervisorParams
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics
@@ -169,7 +170,7 @@ class EnergySupervisorNode(LockstepNode):
             raise ParameterError(f"mission.gradient_permille = {gradient!r} is outside the "
                                  "allowed range [-100, 100]")
         try:
-            mission = resolve_mission(name)
+            mission = mission_file.resolve(name).mission
             # A mission on a track file takes its gradients from the track's profile.
             if mission.track is None:
                 mission = mission.with_gradient(gradient)

@@ -20,7 +20,8 @@ needs, applied on top of the vehicle configuration (:meth:`Mission.config_overri
 The built-in missions live as YAML in ``config/missions/`` (read by the engine and the nodes
 alike; installed to ``share/raps_controller/config/missions``, see :func:`missions_dir`); the
 format is documented in ``docs/missions.md``. A phase list may contain ``{repeat: N, phases: [...]}``
-blocks, expanded here into the flat sequence.
+blocks, expanded here into the flat sequence. A mission is read from its name or file, bounded and
+checked by :mod:`raps_controller.mission_file` (this module builds it from the parsed document).
 """
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from pathlib import Path
 from typing import Any, Mapping, Sequence
 
 from raps_core.share import share_file
-from raps_core.yaml_reader import brief, read_yaml
+from raps_core.yaml_reader import brief
 
 from raps_controller.track import Track, load_track
 
@@ -285,13 +286,6 @@ def mission_from_mapping(document: Mapping[str, Any], source: str = "<mapping>",
         raise ValueError(f"{source}: {err}") from None
 
 
-def load_mission(path: str | Path) -> Mission:
-    """Read a mission YAML file (format: docs/missions.md)."""
-    path = Path(path)
-    document = read_yaml(path, "mission file")
-    return mission_from_mapping(document, str(path), path.parent)
-
-
 def check_step(mission: Mission, step_s: float) -> None:
     """Refuse a timed phase shorter than the simulation step: a phase lasts whole steps, so it would
     last a step longer than written (and a mission of many of them outruns its step limit)."""
@@ -313,18 +307,6 @@ def builtin_names() -> list[str]:
 
 def builtin_track_names() -> list[str]:
     return sorted(p.name[:-len(TRACK_SUFFIX)] for p in missions_dir().glob(f"*{TRACK_SUFFIX}"))
-
-
-def resolve_mission(name_or_file: str | None) -> Mission:
-    """A built-in mission by name, or a mission YAML by path; ``None`` gives the default."""
-    key = DEFAULT_MISSION if name_or_file is None else name_or_file
-    candidate = Path(key)
-    if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-        return load_mission(candidate)
-    builtin = missions_dir() / f"{key}.yaml"
-    if not builtin.exists():
-        raise ValueError(f"unknown mission {brief(key)}: not a file and not one of {', '.join(builtin_names())}")
-    return load_mission(builtin)
 
 
 def traction_profile_s(phase: Phase, accel_mps2: float,

@@ -7,8 +7,9 @@ import yaml
 
 from raps_controller.mission import (KIND_EQUIPMENT, KIND_TRACTION, KIND_WORK_STOP, Mission,
                                      Phase, accel_reference_mps2, builtin_names, builtin_track_names,
-                                     load_mission, mission_from_mapping, missions_dir, resolve_mission,
-                                     speed_reference_mps, traction_profile_s)
+                                     mission_from_mapping, missions_dir, speed_reference_mps,
+                                     traction_profile_s)
+from raps_controller.mission_file import resolve
 from raps_controller.track import Track, track_from_mapping
 
 ACCEL, DECEL = 0.27, 0.5
@@ -19,7 +20,7 @@ def test_builtin_missions_are_shipped():
 
 
 def test_shift_2h_has_the_counts_and_durations_of_table_2():
-    m = resolve_mission("shift_2h")
+    m = resolve("shift_2h").mission
     assert (m.count(KIND_TRACTION), m.count(KIND_EQUIPMENT), m.count(KIND_WORK_STOP)) == (30, 60, 25)
     equipment = sum(p.duration_s for p in m.phases if p.kind == KIND_EQUIPMENT)
     work = sum(p.duration_s for p in m.phases if p.kind == KIND_WORK_STOP)
@@ -30,7 +31,7 @@ def test_shift_2h_has_the_counts_and_durations_of_table_2():
 
 
 def test_work_cycle_is_one_third_of_the_shift():
-    m = resolve_mission("work_cycle_40min")
+    m = resolve("work_cycle_40min").mission
     assert (m.count(KIND_TRACTION), m.count(KIND_EQUIPMENT), m.count(KIND_WORK_STOP)) == (10, 20, 8)
     assert m.timed_duration_s() == pytest.approx((40 + 50) * 60 / 3)
     total = m.timed_duration_s() + sum(traction_profile_s(p, ACCEL, DECEL)[2]
@@ -39,7 +40,7 @@ def test_work_cycle_is_one_third_of_the_shift():
 
 
 def test_interleaving_starts_with_a_run_and_spreads_the_work_stops():
-    kinds = [p.kind for p in resolve_mission("shift_2h").phases]
+    kinds = [p.kind for p in resolve("shift_2h").mission.phases]
     assert kinds[:4] == [KIND_TRACTION, KIND_EQUIPMENT, KIND_WORK_STOP, KIND_EQUIPMENT]
     runs = [i for i, k in enumerate(kinds) if k == KIND_TRACTION]
     with_stop = [KIND_WORK_STOP in kinds[i:j] for i, j in zip(runs, runs[1:] + [len(kinds)])]
@@ -70,10 +71,9 @@ def test_yaml_round_trip_with_repeat(tmp_path):
     path.write_text(yaml.safe_dump({"mission": {"name": "x", "gradient_permille": -10, "phases": [
         {"repeat": 3, "phases": [{"kind": "traction", "speed_mps": 1.5, "distance_m": 20},
                                  {"kind": "work_stop", "duration_s": 5, "equipment_power_w": 0}]}]}}))
-    m = load_mission(path)
+    m = resolve(str(path)).mission
     assert len(m.phases) == 6 and m.gradient_permille == -10.0
     assert m.phases[1].equipment_power_w == 0.0
-    assert resolve_mission(str(path)) == m
 
 
 @pytest.mark.parametrize("phase, match", [
@@ -106,11 +106,11 @@ def test_yaml_document_errors(document, match):
 
 def test_unknown_mission_name_lists_the_builtins():
     with pytest.raises(ValueError, match=r"unknown mission 'nope'.*shift_2h"):
-        resolve_mission("nope")
+        resolve("nope").mission
 
 
 def test_gradient_override_keeps_the_phases():
-    m = resolve_mission("work_cycle_40min")
+    m = resolve("work_cycle_40min").mission
     steep = m.with_gradient(35.0)
     assert steep.phases == m.phases and steep.gradient_permille == 35.0
     with pytest.raises(ValueError, match="gradient_permille"):
@@ -136,7 +136,7 @@ def test_installed_missions_come_from_the_share_folder(tmp_path, monkeypatch):
     monkeypatch.setenv("AMENT_PREFIX_PATH", str(tmp_path))
     assert missions_dir() == folder
     assert builtin_names() == ["installed_only"]
-    assert resolve_mission("installed_only").phases[0].duration_s == 5.0
+    assert resolve("installed_only").mission.phases[0].duration_s == 5.0
 
 
 def test_missions_need_the_installed_package(monkeypatch):
@@ -170,7 +170,7 @@ def test_a_mission_follows_a_track_file_beside_it_and_runs_to_chainages(tmp_path
     path.write_text(yaml.safe_dump({"mission": {"name": "m", "track": "line.track.yaml", "phases": [
         {"kind": "traction", "speed_mps": 2.5, "to_chainage_m": 300.0},
         {"kind": "work_stop", "duration_s": 5.0}]}}))
-    m = load_mission(path)
+    m = resolve(str(path)).mission
     assert m.track.chainage_m == (0.0, 100.0, 250.0) and m.track.speed_limit_mps[1] == pytest.approx(10 / 3.6)
     assert m.gradient_permille == 5.0 and m.phases[0].to_chainage_m == 300.0
     assert m.track_parameters() == {"gradient_permille": 5.0, "profile_position_m": (0.0, 100.0, 250.0),
@@ -182,7 +182,7 @@ def test_a_mission_follows_a_track_file_beside_it_and_runs_to_chainages(tmp_path
 
 
 def test_a_constant_gradient_mission_has_no_profile():
-    m = resolve_mission("work_cycle_40min")
+    m = resolve("work_cycle_40min").mission
     assert m.track is None and m.track_parameters() == {"gradient_permille": 0.0}
 
 
@@ -223,8 +223,8 @@ def test_the_scenarios_and_the_example_line_are_shipped():
     assert {"emergency_genset_recharge", "full_pack_descent", "pack_contactor_opens", "low_soc_uphill",
             "example_line"} <= set(builtin_names())
     assert "example_line" in builtin_track_names() and not any(n.endswith(".track") for n in builtin_names())
-    line = resolve_mission("example_line")
+    line = resolve("example_line").mission
     assert line.track.name == "example_line" and max(line.track.gradient_permille) == 35.0
     assert all(not math.isnan(p.to_chainage_m) for p in line.phases if p.kind == KIND_TRACTION)
-    assert resolve_mission("low_soc_uphill").config_overrides() == {
+    assert resolve("low_soc_uphill").mission.config_overrides() == {
         "battery": {"initial_soc": 0.235}, "supervisor": {"genset_power_w": 0.0}}

@@ -25,7 +25,6 @@ from typing import Any, Mapping
 import numpy as np
 
 from raps_core.units import J_PER_KWH
-from raps_core.yaml_reader import read_yaml
 from raps_study.vehicles import MISSION_GRADIENT, STEP, RunSpec, VehicleAdapter, raw_config
 
 # The design rules by the component they judge: the leading words of raps_analysis.sizing's warning
@@ -168,24 +167,17 @@ class Apla100eAdapter(VehicleAdapter):
     def mission(self, ref: Any, base_dir: Path) -> tuple[Any, str]:
         """A mission name, a file (relative to the study file), an inline ``{name:, phases:}`` mapping, or
         None for the default mission."""
-        from raps_controller.mission import DEFAULT_MISSION, missions_dir, mission_from_mapping, resolve_mission
+        from raps_controller import mission_file
+        from raps_controller.mission import DEFAULT_MISSION
         if ref is None:
             ref = DEFAULT_MISSION
         if isinstance(ref, Mapping):
             document = {"mission": dict(ref)}
-            mission_from_mapping(document, "inline mission")
+            mission_file.from_document(document, "inline mission", base_dir)
             return document, str(ref.get("name", "inline"))
         if not isinstance(ref, str):
             raise ValueError(f"mission = {ref!r} must be a mission name, a file or a mapping")
-        candidate = Path(ref) if Path(ref).is_absolute() else base_dir / ref
-        if candidate.suffix in (".yaml", ".yml") or candidate.exists():
-            path = candidate
-        else:
-            resolve_mission(ref)    # an unknown name lists the known ones
-            path = missions_dir() / f"{ref}.yaml"
-        document = read_yaml(path, "mission file")
-        mission_from_mapping(document, str(path))
-        return document, ref
+        return mission_file.normalized_document(mission_file.resolve(ref, base_dir=base_dir)), ref
 
     def kpi_names(self) -> tuple[str, ...]:
         from raps_analysis import kpi

@@ -117,9 +117,9 @@ def _timed(label: str, func, *args) -> dict:
 
 def main(args: argparse.Namespace) -> int:
     parts = args.only or list(PARTS)
-    from raps_controller.mission import resolve_mission
+    from raps_controller import mission_file
     try:
-        resolve_mission(args.mission)
+        mission_file.resolve(args.mission)
         changes = overrides.of(args.set, args.initial_soc)
         service_changes = overrides.of(args.set, args.initial_soc, overrides.SERVICE_INITIAL_SOC)
         # --set names the parameters of the vehicle of the parts asked for: validated before any runs.

@@ -29,7 +29,6 @@ from raps_bringup import CommandError
 from raps_bringup.dds import discovery
 from raps_bringup.run import fleet_file
 from raps_bringup.graph import graph_processes
-from raps_bringup.run import mission_check
 from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
@@ -42,6 +41,7 @@ from raps_bringup.graph.graph_run import run_graph
 from raps_core import graph
 from raps_core.graph import NodeSpec
 from raps_bringup.run.options import RunOptions
+from raps_controller import mission_file
 
 TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
 LIVE_PARAMETER = "sim.live"
@@ -83,11 +83,11 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
     for v in vehicles:
         directory = _vehicle_dir(out_dir, v.namespace)
         params_file = param_file.write(v.inputs.config, directory).resolve()
-        mission_file = (directory / "mission.yaml").resolve()
-        mission_file.write_text(mission_check.normalized_mission_text(v.inputs.resolved), encoding="utf-8")
+        mission_yaml = (directory / "mission.yaml").resolve()
+        mission_yaml.write_text(mission_file.normalized_mission_text(v.inputs.resolved), encoding="utf-8")
         gradient = float(v.inputs.mission.gradient_permille)
         files[v.namespace] = params_file
-        supervisor = {"mission.name": str(mission_file), "mission.gradient_permille": gradient}
+        supervisor = {"mission.name": str(mission_yaml), "mission.gradient_permille": gradient}
         if live:
             supervisor[LIVE_PARAMETER] = True
         per_vehicle[v.namespace] = {"energy_supervisor": supervisor,

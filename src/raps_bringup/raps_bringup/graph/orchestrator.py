@@ -26,19 +26,19 @@ from typing import Any
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery
 from raps_bringup.dds import domain_lease
-from raps_bringup.run import mission_check
 from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
 from raps_bringup.graph import run_report
 from raps_bringup.run.run_config import Config
 from raps_bringup.run.inprocess_engine import (EXIT_MISSION_INCOMPLETE, check_components, default_max_steps,
-                                 incomplete_message)
+                                               incomplete_message)
 from raps_bringup.graph import graph_processes
 from raps_bringup.dds import shutdown
 from raps_bringup.graph.graph_config import DEFAULT_WINDOW, GraphConfig
 from raps_bringup.graph.graph_run import run_graph
 from raps_bringup.graph import progress
+from raps_controller import mission_file
 from raps_controller.mission import Mission
 from raps_core import graph
 from raps_bringup.run.options import RunOptions
@@ -52,7 +52,7 @@ class RunPlan:
 
     config: Config
     config_path: Path
-    resolved: mission_check.ResolvedMission
+    resolved: mission_file.ResolvedMission
     mission: Mission                   # with the run's gradient
     step_s: float
     namespaces: tuple[str, ...]
@@ -81,11 +81,11 @@ def config_from_args(args: RunOptions, out_dir: Path, *, window: int = DEFAULT_W
     plan = plan_from_args(args, max_steps) if plan is None else plan
     out_dir.mkdir(parents=True, exist_ok=True)
     params_file = param_file.write(plan.config, out_dir).resolve()
-    mission_file = (out_dir / MISSION_FILE).resolve()
-    mission_file.write_text(mission_check.normalized_mission_text(plan.resolved), encoding="utf-8")
+    mission_yaml = (out_dir / MISSION_FILE).resolve()
+    mission_yaml.write_text(mission_file.normalized_mission_text(plan.resolved), encoding="utf-8")
     gradient = float(plan.mission.gradient_permille)
     overrides: dict[str, dict[str, Any]] = {
-        "energy_supervisor": {"mission.name": str(mission_file), "mission.gradient_permille": gradient},
+        "energy_supervisor": {"mission.name": str(mission_yaml), "mission.gradient_permille": gradient},
         # The mission's gradient is the track's, as in the in-process engine (engine.Components).
         "vehicle_dynamics": {"track.gradient_permille": gradient},
     }

@@ -33,12 +33,12 @@ from raps_analysis import kpi
 from raps_analysis.run_kpis import run_kpis as all_kpis
 from raps_bms.bms import Bms
 from raps_bringup import CommandError
-from raps_bringup.run import mission_check
 from raps_bringup.run import run_checks
 from raps_bringup.run import run_inputs
 # load_config and Config are part of this module's interface: callers run what they load.
 from raps_bringup.run.run_config import Config, load_config
 from raps_controller.inprocess_loop import Lockstep, Rows
+from raps_controller import mission_file
 from raps_controller.loads import Loads
 from raps_controller.mission import KIND_TRACTION, Mission
 from raps_controller.supervisor import EnergySupervisor
@@ -182,9 +182,10 @@ def run(mission: str | Mission | None = None, *, gradient_permille: float | None
     Raises :class:`MissionIncomplete` (with the series so far) if it does not finish.
     """
     cfg = config if isinstance(config, Config) else load_config(config)
-    m = mission if isinstance(mission, Mission) else mission_check.resolve(mission).mission
-    if gradient_permille is not None:
-        m = m.with_gradient(gradient_permille)
+    if isinstance(mission, Mission):
+        m = mission if gradient_permille is None else mission.with_gradient(gradient_permille)
+    else:
+        m = mission_file.resolve(mission, gradient_permille=gradient_permille).mission
     dt = cfg.step_s if step_s is None else step_s
     start = time.perf_counter()
     series, _ = simulate(cfg, m, dt, max_steps=max_steps)

@@ -1,10 +1,12 @@
 """What a run simulates, from the command line: the configuration with every override, the mission, the step.
 
 One code path for both engines (and ``raps bench``), so a graph run and an in-process run of the same
-command line simulate the same thing. The configuration is loaded with, lowest first: the mission's
-own ``overrides`` (a scenario's parameters), its track (``track.*``: the gradient and, with a track
-file, the gradient profile along the chainage), then ``--set`` and ``--initial-soc``
-(:mod:`raps_bringup.run.overrides`), all validated together as one file would be.
+command line simulate the same thing. The mission comes from :func:`raps_controller.mission_file.resolve`
+(found, read, bounded, built with its track, checked, on the run's gradient). The configuration is
+loaded with, lowest first: the mission's own ``overrides`` (a scenario's parameters), its track
+(``track.*``: the gradient and, with a track file, the gradient profile along the chainage), then
+``--set`` and ``--initial-soc`` (:mod:`raps_bringup.run.overrides`), all validated together as one
+file would be.
 """
 from __future__ import annotations
 
@@ -12,9 +14,9 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
-from raps_bringup.run import mission_check
 from raps_bringup.run import overrides
 from raps_bringup.run.run_config import Config, load_config
+from raps_controller import mission_file
 from raps_controller.mission import Mission, check_step
 from raps_core.parameters import check_step_s
 from raps_core.share import vehicle_config
@@ -25,7 +27,7 @@ from raps_bringup.run.options import RunOptions
 class RunInputs:
     config: Config                     # with the mission's, the track's and the command line's values
     config_path: Path
-    resolved: mission_check.ResolvedMission
+    resolved: mission_file.ResolvedMission
     mission: Mission                   # with the run's gradient
     step_s: float
 
@@ -34,15 +36,11 @@ def load(config: str | Path | None, mission: str | None, *, gradient_permille: f
          step_s: float | None = None, cli: Mapping[str, Mapping[str, Any]] | None = None) -> RunInputs:
     """Resolve and validate a run's inputs; ValueError naming the culprit."""
     config_path = Path(vehicle_config() if config is None else config)
-    resolved = mission_check.resolve(mission)
-    m = resolved.mission
-    if gradient_permille is not None:
-        m = m.with_gradient(gradient_permille)
-    layered = overrides.merge(m.config_overrides(), {"track": m.track_parameters()}, cli)
-    cfg = load_config(config_path, overrides=layered)
+    resolved = mission_file.resolve(mission, gradient_permille=gradient_permille)
+    cfg = load_config(config_path, overrides=overrides.merge(resolved.config_overrides(), cli))
     dt = cfg.step_s if step_s is None else check_step_s(step_s, "--step-s")
-    check_step(m, dt)
-    return RunInputs(cfg, config_path.resolve(), resolved, m, dt)
+    check_step(resolved.mission, dt)
+    return RunInputs(cfg, config_path.resolve(), resolved, resolved.mission, dt)
 
 
 def from_args(args: RunOptions) -> RunInputs:

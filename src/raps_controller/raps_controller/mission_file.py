@@ -1,21 +1,26 @@
-"""The mission of a run: found, parsed once, bounded and validated before anything starts.
+"""A mission from its name, file or mapping to the checked :class:`~raps_controller.mission.Mission` a run
+simulates, in one pass: found, read once, bounded, built with its track, checked, on the run's gradient.
 
-A wrapper around :mod:`raps_controller.mission` (which builds the phases and checks each field) for
-what a run additionally needs, the same in both engines:
+Every reader of a mission goes through :func:`resolve` (``raps run`` of both engines, ``raps bench``,
+a study's variants, the supervisor node):
 
 - which file: a bare name (no folder, no ``.yaml``) is the built-in mission of that name even if a
-  file of that name lies in the working directory (write ``./name`` for the file); a path is a file;
-- the file is a regular file of bounded size, parsed by the one YAML reader of the configuration
-  (``raps_core.parameters.read_yaml``: ``1e3`` is a number);
+  file of that name lies in the working directory (write ``./name`` for the file); a path is a file,
+  relative to ``base_dir`` when given (a study's folder);
+- the file is a regular file of bounded size, parsed by the one bounded YAML reader
+  (:func:`raps_core.yaml_reader.read_yaml`: ``1e3`` is a number), and so is its track file
+  (:func:`raps_controller.track.load_track`);
 - bounded expansion: ``repeat`` blocks nest at most :data:`MAX_REPEAT_DEPTH` deep and expand to at
   most :data:`MAX_PHASES` phases, counted without expanding them (a ``repeat: 1000000000`` or an
   alias bomb is refused, not built until memory runs out);
 - finite durations, distances and speeds, and a mission that lasts at most :data:`MAX_MISSION_S`
-  (an infinite or astronomic work stop is refused, not stepped forever).
+  (an infinite or astronomic work stop is refused, not stepped forever);
+- the run's gradient (``--gradient-permille``), refused for a mission on a track.
 
-The graph hands the supervisor node :func:`normalized_mission_text` written to a file, so the node
-reads exactly the mission validated here (numbers in a form every YAML reader takes the same way,
-the track file by absolute path).
+:meth:`ResolvedMission.config_overrides` is what the mission sets in the vehicle configuration (its
+``overrides`` and its track), lowest of the command line's layers. The graph hands the supervisor node
+:func:`normalized_mission_text` written to a file, so the node reads exactly the mission validated
+here (numbers in a form every YAML reader takes the same way, the track file by absolute path).
 """
 from __future__ import annotations
 
@@ -28,28 +33,41 @@ from typing import Any, Mapping
 import yaml
 
 from raps_controller import mission as missions
-from raps_controller.mission import Mission
-from raps_core.parameters import read_yaml
+from raps_controller.mission import MAX_PHASES, Mission
+from raps_core.yaml_reader import read_yaml
 
-MAX_PHASES = 100_000                 # a 2-hour shift has 96
 MAX_REPEAT_DEPTH = 8
 MAX_MISSION_S = 31 * 24 * 3600.0     # a month of simulated time
+
+__all__ = ["MAX_MISSION_S", "MAX_PHASES", "MAX_REPEAT_DEPTH", "ResolvedMission", "check_expansion",
+           "check_mission", "from_document", "mission_path", "normalized_document",
+           "normalized_mission_text", "resolve"]
 
 
 @dataclass(frozen=True)
 class ResolvedMission:
-    """A validated mission, the file it came from, its parsed document and a note for the user."""
+    """A validated mission (on the run's gradient), the file it came from, its parsed document and a
+    note for the user."""
 
     mission: Mission
     path: Path
     document: Any
     note: str = ""
 
+    def config_overrides(self) -> dict[str, dict[str, Any]]:
+        """The mission's values of the vehicle configuration: its ``overrides``, then its track
+        (``track.*``: the gradient and, with a track file, the profile along the chainage)."""
+        out = self.mission.config_overrides()
+        out.setdefault("track", {}).update(self.mission.track_parameters())
+        return out
 
-def mission_path(text: str) -> tuple[Path, str]:
-    """The file a ``--mission`` value names, and a note when a file in the way was not taken."""
+
+def mission_path(text: str, base_dir: Path | None = None) -> tuple[Path, str]:
+    """The file a mission reference names, and a note when a file in the way was not taken."""
     candidate = Path(text)
-    explicit = candidate.suffix in (".yaml", ".yml") or os.sep in text or text.startswith(".")
+    if base_dir is not None and not candidate.is_absolute():
+        candidate = base_dir / candidate
+    explicit = Path(text).suffix in (".yaml", ".yml") or os.sep in text or text.startswith(".")
     if explicit:
         return candidate, ""
     names = missions.builtin_names()
@@ -62,15 +80,24 @@ def mission_path(text: str) -> tuple[Path, str]:
     raise ValueError(f"unknown mission {text!r}: not a file and not one of {', '.join(names)}")
 
 
-def resolve(text: str | None) -> ResolvedMission:
-    """The mission of ``--mission`` (None: the default), validated; ValueError naming the culprit."""
-    path, note = mission_path(missions.DEFAULT_MISSION if text is None else text)
-    source = str(path)
+def resolve(text: str | None, *, gradient_permille: float | None = None,
+            base_dir: Path | None = None) -> ResolvedMission:
+    """The mission ``text`` names (None: the default), validated, on ``gradient_permille`` (None: its
+    own); ValueError naming the culprit."""
+    path, note = mission_path(missions.DEFAULT_MISSION if text is None else text, base_dir)
     document = read_yaml(path, "mission file")
-    check_expansion(document, source)
-    mission = missions.mission_from_mapping(document, source, path.parent)
-    check_mission(mission, source)
+    mission = from_document(document, str(path), path.parent, gradient_permille)
     return ResolvedMission(mission, path.resolve(), document, note)
+
+
+def from_document(document: Any, source: str, base_dir: Path | None = None,
+                  gradient_permille: float | None = None) -> Mission:
+    """A parsed mission document (top-level ``mission:``) bounded, built and checked; a track file is
+    looked up relative to ``base_dir`` first."""
+    check_expansion(document, source)
+    mission = missions.mission_from_mapping(document, source, base_dir)
+    check_mission(mission, source)
+    return mission if gradient_permille is None else mission.with_gradient(gradient_permille)
 
 
 def check_expansion(document: Any, source: str) -> None:
@@ -126,13 +153,18 @@ def check_mission(mission: Mission, source: str) -> None:
                              f"(31 days) at its phases' speeds and durations")
 
 
-def normalized_mission_text(resolved: ResolvedMission) -> str:
-    """The mission document for the supervisor node: as parsed here, the track file by absolute path."""
-    document = resolved.document
-    body = dict(document["mission"])
+def normalized_document(resolved: ResolvedMission) -> dict[str, Any]:
+    """The mission document as parsed here, a track file by absolute path (so it reads the same from
+    any folder)."""
+    body = dict(resolved.document["mission"])
     track = body.get("track")
     if isinstance(track, str):
         local = Path(track) if Path(track).is_absolute() else resolved.path.parent / track
         if local.suffix in (".yaml", ".yml") or local.exists():
             body["track"] = str(local.resolve())
-    return yaml.safe_dump({"mission": body}, sort_keys=False, allow_unicode=True)
+    return {"mission": body}
+
+
+def normalized_mission_text(resolved: ResolvedMission) -> str:
+    """The mission document for the supervisor node (:func:`normalized_document`) as YAML."""
+    return yaml.safe_dump(normalized_document(resolved), sort_keys=False, allow_unicode=True)
