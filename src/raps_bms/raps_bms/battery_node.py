@@ -27,8 +27,8 @@ from raps_bms.bms import Bms, BmsParams, battery_state_current_a
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import ERROR, OK, WARN, count_text
-from raps_lockstep.node import (LockstepNode, Output, ParameterError, main as lockstep_main, signal_input,
-                                signal_output)
+from raps_lockstep.node import LockstepNode, Output, ParameterError, signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_core.units import J_PER_KWH
 
@@ -70,14 +70,10 @@ class BatteryMonitor(diagnostics.Monitor):
             status.flag(OK, f"charge limit hit: surplus rejected to the chopper for "
                             f"{count_text(self.rejected_steps, self.dt_s)}")
         status.value("soc_estimated", soc)
-        status.value("soc_estimate_std", pack.soc_estimate_std)
+        status.fields(pack, "soc_estimate_std")
         status.value("soc_warn_below", self.soc_warn)
         status.value("soc_error_at_or_below", self.soc_error)
-        status.value("voltage_v", pack.voltage_v)
-        status.value("current_a", pack.current_a)
-        status.value("power_w", pack.power_w)
-        status.value("discharge_power_limit_w", pack.discharge_power_limit_w)
-        status.value("charge_power_limit_w", pack.charge_power_limit_w)
+        status.fields(pack, "voltage_v", "current_a", "power_w", "discharge_power_limit_w", "charge_power_limit_w")
         status.value("discharge_limit_hit_steps", self.unserved_steps)
         status.value("charge_limit_hit_steps", self.rejected_steps)
         status.value("energy_out_kwh", pack.energy_out_j / J_PER_KWH)
@@ -129,8 +125,7 @@ class BatteryNode(LockstepNode):
             capacity_ah=capacity, design_capacity_ah=capacity)
 
 
-def main(args=None) -> int:
-    return lockstep_main(BatteryNode, args)
+main = main_of(BatteryNode)
 
 
 if __name__ == "__main__":

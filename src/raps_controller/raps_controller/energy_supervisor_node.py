@@ -33,8 +33,8 @@ from raps_controller.supervisor import ABORTED, EnergySupervisor, SupervisorPara
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import ERROR, OK, WARN
-from raps_lockstep.node import (Input, LockstepNode, ParameterError, main as lockstep_main, signal_input,
-                                signal_output)
+from raps_lockstep.node import Input, LockstepNode, ParameterError, signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
 from raps_plant.diesel_generator import DieselGenerator, GensetParams
 from raps_plant.traction_drive import DriveParams
@@ -109,12 +109,10 @@ class SupervisorMonitor(diagnostics.Monitor):
         status.value("phase_count", phase.count)
         status.value("phase_elapsed_s", phase.elapsed_s)
         status.value("mission_outcome", outcome)
-        status.value("genset_on", flow.genset_on)
-        status.value("genset_power_w", flow.genset_power_w)
+        status.fields(flow, "genset_on", "genset_power_w")
         status.value("genset_starts", self.genset_starts)
         status.value("traction_withheld", withheld)
-        status.value("speed_reference_mps", flow.speed_reference_mps)
-        status.value("soc_used", flow.soc_used)
+        status.fields(flow, "speed_reference_mps", "soc_used")
         self.unserved.values(status, inputs)
         task = getattr(state, "task", None)
         if task is not None:
@@ -128,6 +126,8 @@ class SupervisorMonitor(diagnostics.Monitor):
 
 class EnergySupervisorNode(LockstepNode):
     """Thin wrapper around :class:`raps_controller.supervisor.EnergySupervisor`."""
+
+    MONITOR = SupervisorMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -181,12 +181,8 @@ class EnergySupervisorNode(LockstepNode):
                                 genset=DieselGenerator(params["genset"]),
                                 chopper=BrakingChopper(params["chopper"]))
 
-    def make_monitor(self, params: Mapping[str, Any]) -> SupervisorMonitor:
-        return SupervisorMonitor(self.dt_s)
 
-
-def main(args=None) -> int:
-    return lockstep_main(EnergySupervisorNode, args)
+main = main_of(EnergySupervisorNode)
 
 
 if __name__ == "__main__":

@@ -18,6 +18,8 @@ from rclpy.task import Future
 from raps_msgs.action import Task as TaskAction
 from raps_msgs.msg import PackState
 
+from raps_lockstep.node_main import main_of
+
 from raps_fleet.fleet_manager import Dispatcher, work_orders
 from raps_fleet.spinning import no_default_events
 from raps_fleet.task_server_node import OBSERVATION_QOS
@@ -93,14 +95,13 @@ class FleetManagerNode(Node):
                                f"{result.energy_used_kwh:.2f} kWh used, {result.distance_m:.0f} m)")
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    node = FleetManagerNode()
+def spin_until_done(node: FleetManagerNode) -> int:
+    """Until every task has ended (``node.done``) or SIGINT/SIGTERM."""
     try:
         rclpy.spin_until_future_complete(node, node.done)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
     return 0
+
+
+main = main_of(FleetManagerNode, spin_node=spin_until_done, lockstep=False)

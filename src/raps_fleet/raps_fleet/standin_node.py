@@ -14,14 +14,13 @@ from __future__ import annotations
 
 from typing import Any
 
-import rclpy
 from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from raps_msgs.msg import PackState, TaskCommand
 
+from raps_lockstep.node_main import main_of, spin_until_shutdown
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 
 from raps_fleet import forecast
@@ -82,19 +81,4 @@ class StandinVehicleNode(Node):
         self.pack_publisher.publish(pack)
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = StandinVehicleNode()
-    except ParameterError as err:
-        rclpy.logging.get_logger("raps").fatal(f"bad parameter: {err}")
-        rclpy.try_shutdown()
-        return 2
-    try:
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+main = main_of(StandinVehicleNode, spin_node=spin_until_shutdown, lockstep=False)

@@ -47,6 +47,7 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from raps_msgs.action import Task as TaskAction
 from raps_msgs.msg import PackState, TaskCommand
 
+from raps_lockstep.node_main import main_of
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 
 from raps_fleet import forecast, vda5050
@@ -310,14 +311,8 @@ class TaskServerNode(Node):
         super().destroy_node()
 
 
-def main(args: list[str] | None = None) -> int:
-    rclpy.init(args=args)
-    try:
-        node = TaskServerNode()
-    except ParameterError as err:
-        rclpy.logging.get_logger("raps").fatal(f"bad parameter: {err}")
-        rclpy.try_shutdown()
-        return 2
+def spin_pool(node: Node) -> int:
+    """The task server on a pool of threads (a goal runs while others are taken or cancelled)."""
     executor = PoolExecutor(num_threads=4)
     executor.add_node(node)
     try:
@@ -330,9 +325,8 @@ def main(args: list[str] | None = None) -> int:
         if rclpy.ok():
             raise
     finally:
-        try:
-            shutdown_when_idle(executor)
-        finally:
-            node.destroy_node()
-        rclpy.try_shutdown()
+        shutdown_when_idle(executor)
     return 0
+
+
+main = main_of(TaskServerNode, spin_node=spin_pool, lockstep=False)

@@ -95,7 +95,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the nodes of the command line in this process until SIGINT/SIGTERM (or the parent's death)."""
     import rclpy
 
-    from raps_lockstep.node import ParameterError, spin
+    from raps_lockstep.node import ParameterError
+    from raps_lockstep.node_main import spin
     argv = list(sys.argv[1:] if argv is None else argv)
     try:
         own, groups = parse(argv)

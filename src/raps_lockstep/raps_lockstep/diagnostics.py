@@ -52,6 +52,11 @@ class Status:
     def value(self, key: str, value: Any) -> None:
         self.values.append((key, text(value)))
 
+    def fields(self, signal: Any, *names: str) -> None:
+        """The fields ``names`` of ``signal`` (an output or an input), each a value under its name."""
+        for name in names:
+            self.values.append((name, text(getattr(signal, name))))
+
     def message(self, ok_message: str) -> str:
         """The reasons, worst first ("; "-joined), or ``ok_message`` when nothing was flagged."""
         if not self.reasons:
@@ -74,6 +79,20 @@ class Monitor:
     def report(self, status: Status, results: tuple, inputs: Mapping[str, Any] | None,
                state: Any) -> None:
         """Write the status of this report (and start counting anew)."""
+
+
+class OutputFields(Monitor):
+    """Always OK: the fields ``names`` of the node's first output, each a value under its name (a node
+    whose model cannot fail reports where it is)."""
+
+    ok_message = "OK"
+
+    def __init__(self, *names: str) -> None:
+        self.names = names
+
+    def report(self, status: Status, results: tuple, inputs: Mapping[str, Any] | None,
+               state: Any) -> None:
+        status.fields(results[0], *self.names)
 
 
 def step_status(name: str, t_ns: int, k: int, dt_s: float, level: int, message: str,

@@ -19,31 +19,26 @@ with the default QoS; it logs what it steps on at start-up and, while it waits, 
 
 Its status (:mod:`raps_lockstep.diagnostics`) comes from the node's :class:`~raps_lockstep.diagnostics.Monitor`
 (:meth:`LockstepNode.make_monitor`). Several lockstep nodes can share one process and executor
-(:func:`spin` takes them all; :mod:`raps_lockstep.container`).
+(:func:`raps_lockstep.node_main.spin` takes them all; :mod:`raps_lockstep.container`).
 
-A wrong parameter stops the node with exit status 2 before it spins (:func:`main`).
+A wrong parameter stops the node with exit status 2 before it spins (:mod:`raps_lockstep.node_main`).
 """
 from __future__ import annotations
 
 import functools
-import os
-import sys
 from dataclasses import dataclass
 from typing import Any, Callable, Mapping, Sequence
 
-import rclpy
 from diagnostic_msgs.msg import DiagnosticArray
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.subscription import Subscription
-from rclpy.task import Future
 from raps_msgs.msg import RecordBatch
 from rosgraph_msgs.msg import Clock
 
 from raps_core import cdr, graph
 from raps_core.parameters import STEP_S_RANGE
-from raps_lockstep import diagnostics, sim_time, usage, vehicle_defaults
+from raps_lockstep import diagnostics, sim_time, vehicle_defaults
 from raps_lockstep.links import LinkReports
 # The QoS names stay importable from here for the tools and tests that take them from the node module.
 from raps_lockstep.qos import (BEST_EFFORT_STEP_QOS, CLOCK_ANY_QOS, CLOCK_QOS,  # noqa: F401
@@ -57,12 +52,10 @@ from raps_lockstep.vehicle_defaults import DEFAULT_VEHICLE
 from raps_lockstep.waiting import WaitReports, startup_text
 
 NS_PER_S = cdr.NS_PER_S
-EXIT_BAD_PARAMETER = 2
 DIAGNOSTICS_TOPIC = graph.DIAGNOSTICS_TOPIC
 BEST_EFFORT_PARAMETER = "sim.best_effort"
 BATCHED_INPUTS_PARAMETER = "sim.batched_inputs"
 ANY_CLOCK_PARAMETER = "sim.any_clock"
-SPIN_TIMEOUT_S = 0.25
 
 
 @dataclass(frozen=True)
@@ -113,6 +106,9 @@ class LockstepNode(Node):
     STEP_S_RANGE: tuple[float, float] = STEP_S_RANGE
     # The vehicle whose configuration a node started bare takes (raps_lockstep.vehicle_defaults).
     DEFAULT_VEHICLE: str = DEFAULT_VEHICLE
+    # What the node says in its status, built with the node's step (MONITOR(dt_s)) by the default
+    # make_monitor; None: diagnostics.Monitor (OK "stepping").
+    MONITOR: Callable[[float], diagnostics.Monitor] | None = None
 
     def __init__(self, node_name: str, *, sections: Mapping[str, type],
                  inputs: Sequence[Input], outputs: Sequence[Output], **node_kwargs: Any) -> None:
@@ -238,8 +234,9 @@ class LockstepNode(Node):
         raise NotImplementedError
 
     def make_monitor(self, params: Mapping[str, Any]) -> diagnostics.Monitor:
-        """What the node says in its status; OK "stepping" by default (:mod:`raps_lockstep.diagnostics`)."""
-        return diagnostics.Monitor()
+        """What the node says in its status (:mod:`raps_lockstep.diagnostics`): ``MONITOR(dt_s)``, else OK
+        "stepping"; a node whose monitor needs its parameters overrides this."""
+        return diagnostics.Monitor() if self.MONITOR is None else self.MONITOR(self.dt_s)
 
     def hold_latest(self, keyword: str, msg_type: type, topic: str, qos: Any,
                     convert: Callable[[Any], Any], initial: Any) -> None:
@@ -317,61 +314,6 @@ class LockstepNode(Node):
             if publishing:
                 pub.publish(data)
             tap.keep(out.topic, data)
-
-
-# --- process entry --------------------------------------------------------------------------
-
-def spin(*nodes: Node, stop_with_parent: bool = True) -> int:
-    """Spin ``nodes`` on one EventsExecutor until shutdown (SIGINT/SIGTERM) or the parent's death.
-
-    Always with a timeout: in this rclpy build ``EventsExecutor.spin()`` (and
-    ``spin_until_future_complete`` without timeout) busy-waits at 100 % CPU and never returns on
-    SIGINT or SIGTERM; with a timeout it sleeps and rclpy's signal handler ends it. The loop also
-    ends an orphan whose parent (the orchestrator) died without stopping it: a node started from a
-    shell stops when that shell exits (``stop_with_parent=False`` keeps it).
-    """
-    from rclpy.experimental import EventsExecutor
-    parent = os.getppid()
-    executor = EventsExecutor()
-    for node in nodes:
-        executor.add_node(node)
-    status = 0
-    # Never completed: each call handles every event for SPIN_TIMEOUT_S, then returns so the loop
-    # can look at the parent (cheaper than one spin_once round trip per event).
-    forever = Future()
-    try:
-        while rclpy.ok():
-            executor.spin_until_future_complete(forever, timeout_sec=SPIN_TIMEOUT_S)
-            if stop_with_parent and os.getppid() != parent:
-                nodes[0].get_logger().error("parent process died: stopping")
-                status = 1
-                break
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    finally:
-        executor.shutdown()
-    return status
-
-
-def main(node_factory: Callable[[], Node], args: Sequence[str] | None = None) -> int:
-    """Run one lockstep node until SIGINT/SIGTERM; exit status 2 on a bad parameter (before spinning)."""
-    argv = sys.argv if args is None else list(args)
-    if usage.wants_help(argv):
-        print(usage.usage_text(node_factory, argv))
-        return 0
-    rclpy.init(args=argv)
-    try:
-        node = node_factory()
-    except ParameterError as err:
-        rclpy.logging.get_logger(err.logger or "raps").fatal(
-            f"bad parameter: {err}; {vehicle_defaults.parameter_file_hint()}")
-        rclpy.try_shutdown()
-        return EXIT_BAD_PARAMETER
-    try:
-        return spin(node)
-    finally:
-        node.destroy_node()
-        rclpy.try_shutdown()
 
 
 def _type_name(msg_type: type) -> str:

@@ -23,7 +23,8 @@ from raps_core import signals
 from raps_core.parameters import param, validate
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import ERROR, OK, WARN, count_text
-from raps_lockstep.node import LockstepNode, signal_input, signal_output, main as lockstep_main
+from raps_lockstep.node import LockstepNode, signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_plant.braking_chopper import BrakingChopper, ChopperParams
 from raps_core.units import J_PER_KWH
 
@@ -75,10 +76,7 @@ class ChopperMonitor(diagnostics.Monitor):
             status.flag(OK, f"dissipating {chopper.power_w:.0f} W")
         status.value("resistor_temperature_k", temperature)
         status.value("resistor_temperature_limit_k", self.limit_k)
-        status.value("enabled", chopper.enabled)
-        status.value("active", chopper.active)
-        status.value("power_w", chopper.power_w)
-        status.value("bus_voltage_v", chopper.bus_voltage_v)
+        status.fields(chopper, "enabled", "active", "power_w", "bus_voltage_v")
         status.value("overflow_steps", self.overflow_steps)
         status.value("overflow_energy_kwh", self.overflow_energy_j / J_PER_KWH)
         status.value("energy_kwh", chopper.energy_j / J_PER_KWH)
@@ -104,8 +102,7 @@ class BrakingChopperNode(LockstepNode):
         return ChopperMonitor(params[STATUS_SECTION].resistor_temperature_limit_k, self.dt_s)
 
 
-def main(args=None) -> int:
-    return lockstep_main(BrakingChopperNode, args)
+main = main_of(BrakingChopperNode)
 
 
 if __name__ == "__main__":

@@ -17,7 +17,8 @@ from raps_msgs.msg import DriveCommand, DriveState, PackState
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK, WARN, count_text
-from raps_lockstep.node import Input, LockstepNode, signal_input, signal_output, main as lockstep_main
+from raps_lockstep.node import Input, LockstepNode, signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_plant.traction_drive import DriveParams, TractionDrive
 
 _MODE_NAMES = {signals.DriveState.MODE_IDLE: "idle", signals.DriveState.MODE_MOTORING: "motoring",
@@ -59,11 +60,7 @@ class DriveMonitor(diagnostics.Monitor):
                             f"{count_text(self.regen_limited_steps, self.dt_s)} (friction brakes the rest)")
         status.value("mode", _MODE_NAMES.get(drive.mode, str(drive.mode)))
         status.value("torque_request_nm", self.request_nm)
-        status.value("torque_nm", drive.torque_nm)
-        status.value("torque_limit_nm", drive.torque_limit_nm)
-        status.value("motor_speed_radps", drive.motor_speed_radps)
-        status.value("dc_power_w", drive.dc_power_w)
-        status.value("friction_brake_force_n", drive.friction_brake_force_n)
+        status.fields(drive, "torque_nm", "torque_limit_nm", "motor_speed_radps", "dc_power_w", "friction_brake_force_n")
         status.value("torque_limited_steps", self.motoring_limited_steps)
         status.value("regen_limited_steps", self.regen_limited_steps)
         self.motoring_limited_steps = self.regen_limited_steps = 0
@@ -71,6 +68,8 @@ class DriveMonitor(diagnostics.Monitor):
 
 class TractionDriveNode(LockstepNode):
     """Thin wrapper around :class:`raps_plant.traction_drive.TractionDrive`."""
+
+    MONITOR = DriveMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -84,12 +83,8 @@ class TractionDriveNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> TractionDrive:
         return TractionDrive(params["drive"])
 
-    def make_monitor(self, params: Mapping[str, Any]) -> DriveMonitor:
-        return DriveMonitor(self.dt_s)
 
-
-def main(args=None) -> int:
-    return lockstep_main(TractionDriveNode, args)
+main = main_of(TractionDriveNode)
 
 
 if __name__ == "__main__":

@@ -30,7 +30,8 @@ from tf2_msgs.msg import TFMessage
 from raps_core import cdr, signals
 from raps_core.parameters import param, validate
 from raps_lockstep import diagnostics, robot_model
-from raps_lockstep.node import LockstepNode, Output, signal_input, main as lockstep_main
+from raps_lockstep.node import LockstepNode, Output, signal_input
+from raps_lockstep.node_main import main_of
 from raps_plant.vehicle_dynamics import TrackParams, VehicleDynamics, VehicleParams
 
 # nav_msgs/Odometry flattened, as raps_core.cdr encodes it: header, child_frame_id, pose (position
@@ -82,19 +83,6 @@ class OdometryCovariance:
         return (self.scale * self.travelled_m) ** 2, (self.scale * float(odometry.speed_mps)) ** 2
 
 
-class VehicleDynamicsMonitor(diagnostics.Monitor):
-    """Where the vehicle is: always OK (nothing in the body can fail in this model)."""
-
-    ok_message = "OK"
-
-    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
-               state: Any) -> None:
-        odometry = results[0]
-        status.value("position_m", odometry.position_m)
-        status.value("speed_mps", odometry.speed_mps)
-        status.value("gradient_permille", odometry.gradient_permille)
-
-
 class VehicleDynamicsNode(LockstepNode):
     """Thin wrapper: converts DriveState to the model's input and its state to Odometry."""
 
@@ -115,8 +103,9 @@ class VehicleDynamicsNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> VehicleDynamics:
         return VehicleDynamics(params["vehicle"], params["track"])
 
-    def make_monitor(self, params: Mapping[str, Any]) -> VehicleDynamicsMonitor:
-        return VehicleDynamicsMonitor()
+    def make_monitor(self, params: Mapping[str, Any]) -> diagnostics.Monitor:
+        """Where the vehicle is: always OK (nothing in the body can fail in this model)."""
+        return diagnostics.OutputFields("position_m", "speed_mps", "gradient_permille")
 
     def _encode_odometry(self, odometry: signals.Odometry, stamp_ns: int) -> bytes:
         # The encoder sees every step's odometry once, in order: the distance travelled accumulates here.
@@ -128,8 +117,7 @@ class VehicleDynamicsNode(LockstepNode):
         return self._model.tf_cdr(odometry.position_m, cdr.pitch_rad(odometry.gradient_permille), stamp_ns)
 
 
-def main(args=None) -> int:
-    return lockstep_main(VehicleDynamicsNode, args)
+main = main_of(VehicleDynamicsNode)
 
 
 if __name__ == "__main__":

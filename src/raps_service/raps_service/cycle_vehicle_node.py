@@ -9,8 +9,8 @@ To a fleet stack it is a vehicle as the APLA100-E is: ``odom`` (nav_msgs/Odometr
 along the cycle, the road taken as level and straight), ``/tf`` (odom -> base_link at that pose),
 ``robot_description`` and ``/tf_static`` of its URDF (parameter ``robot_model``, raps_lockstep.robot_model).
 
-Status (:class:`CycleVehicleMonitor`): always OK (the cycle drives the body, nothing in it can fail),
-with the cycle's speed, acceleration and wheel power as values.
+Status (:class:`raps_lockstep.diagnostics.OutputFields`): always OK (the cycle drives the body, nothing in
+it can fail), with the cycle's speed, acceleration and wheel power as values.
 """
 from __future__ import annotations
 
@@ -22,32 +22,17 @@ from tf2_msgs.msg import TFMessage
 
 from raps_core import cdr, signals
 from raps_lockstep import diagnostics, robot_model
-from raps_lockstep.node import LockstepNode, Output, main as lockstep_main, signal_output
-from raps_core.parameters import BACKWARD_STEP_S_RANGE
+from raps_lockstep.node import Output, signal_output
+from raps_lockstep.node_main import main_of
 from raps_service import components
+from raps_service.service_node import ServiceNode
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.service_signals import WheelDemand
 
 
-class CycleVehicleMonitor(diagnostics.Monitor):
-    """Where the drive cycle is (outputs: WheelDemand)."""
-
-    ok_message = "OK"
-
-    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
-               state: Any) -> None:
-        demand = results[0]
-        status.value("speed_mps", demand.speed_mps)
-        status.value("accel_mps2", demand.accel_mps2)
-        status.value("wheel_power_w", demand.wheel_power_w)
-        status.value("braking", demand.braking)
-
-
-class CycleVehicleNode(LockstepNode):
+class CycleVehicleNode(ServiceNode):
     """Thin wrapper around :class:`raps_service.cycle_vehicle.CycleVehicle`."""
 
-    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
-    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -74,12 +59,12 @@ class CycleVehicleNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> CycleVehicle:
         return components.cycle_vehicle(params, self.dt_s)
 
-    def make_monitor(self, params: Mapping[str, Any]) -> CycleVehicleMonitor:
-        return CycleVehicleMonitor()
+    def make_monitor(self, params: Mapping[str, Any]) -> diagnostics.Monitor:
+        """Where the drive cycle is (outputs: WheelDemand)."""
+        return diagnostics.OutputFields("speed_mps", "accel_mps2", "wheel_power_w", "braking")
 
 
-def main(args=None) -> int:
-    return lockstep_main(CycleVehicleNode, args)
+main = main_of(CycleVehicleNode)
 
 
 if __name__ == "__main__":

@@ -20,9 +20,10 @@ from raps_msgs.msg import WheelDemand as WheelDemandMsg
 from raps_core import signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK, WARN, count_text
-from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
-from raps_core.parameters import BACKWARD_STEP_S_RANGE
+from raps_lockstep.node import signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_service import components
+from raps_service.service_node import ServiceNode
 from raps_service.powertrain import Powertrain
 from raps_service.service_signals import (GEN_AUX, GEN_CHARGE, GEN_OFF, GEN_REGEN, PowertrainState, RapsCommand,
                                           WheelDemand)
@@ -60,24 +61,19 @@ class PowertrainMonitor(diagnostics.Monitor):
             status.flag(OK, "engine on")
         if powertrain.generator_mode != GEN_OFF:
             status.flag(OK, f"generator {mode}, {powertrain.generator_power_w:.0f} W")
-        status.value("gear", powertrain.gear)
-        status.value("engine_on", powertrain.engine_on)
-        status.value("engine_speed_radps", powertrain.engine_speed_radps)
-        status.value("engine_torque_nm", powertrain.engine_torque_nm)
+        status.fields(powertrain, "gear", "engine_on", "engine_speed_radps", "engine_torque_nm")
         status.value("engine_starts", self.engine_starts)
-        status.value("fuel_rate_kgps", powertrain.fuel_rate_kgps)
+        status.fields(powertrain, "fuel_rate_kgps")
         status.value("generator_mode", mode)
-        status.value("generator_power_w", powertrain.generator_power_w)
-        status.value("dc_power_w", powertrain.dc_power_w)
+        status.fields(powertrain, "generator_power_w", "dc_power_w")
         status.value("full_load_exceeded_steps", self.full_load_steps)
         self.full_load_steps = 0
 
 
-class PowertrainNode(LockstepNode):
+class PowertrainNode(ServiceNode):
     """Thin wrapper around :class:`raps_service.powertrain.Powertrain`."""
 
-    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
-    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
+    MONITOR = PowertrainMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -91,12 +87,8 @@ class PowertrainNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> Powertrain:
         return components.powertrain(params)
 
-    def make_monitor(self, params: Mapping[str, Any]) -> PowertrainMonitor:
-        return PowertrainMonitor(self.dt_s)
 
-
-def main(args=None) -> int:
-    return lockstep_main(PowertrainNode, args)
+main = main_of(PowertrainNode)
 
 
 if __name__ == "__main__":

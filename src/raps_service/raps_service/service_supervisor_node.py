@@ -20,9 +20,10 @@ from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as 
 from raps_core import signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK
-from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
-from raps_core.parameters import BACKWARD_STEP_S_RANGE
+from raps_lockstep.node import signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_service import components
+from raps_service.service_node import ServiceNode
 from raps_service.day_phase import PhasedSupervisor
 from raps_service.service_signals import PowertrainState, RapsCommand
 
@@ -53,21 +54,16 @@ class ServiceSupervisorMonitor(diagnostics.Monitor):
         status.value("phase_index", phase.index)
         status.value("phase_count", phase.count)
         status.value("mission_outcome", outcome)
-        status.value("engine_on", command.engine_on)
-        status.value("regen_enabled", command.regen_enabled)
-        status.value("charge_enabled", command.charge_enabled)
-        status.value("charge_latched", command.charge_latched)
-        status.value("soc_used", command.soc_used)
-        status.value("aux_power_w", flow.aux_power_w)
+        status.fields(command, "engine_on", "regen_enabled", "charge_enabled", "charge_latched", "soc_used")
+        status.fields(flow, "aux_power_w")
         self.unserved.values(status, inputs)
         self.unserved.reported()
 
 
-class ServiceSupervisorNode(LockstepNode):
+class ServiceSupervisorNode(ServiceNode):
     """Thin wrapper around :class:`raps_service.day_phase.PhasedSupervisor`."""
 
-    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
-    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
+    MONITOR = ServiceSupervisorMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -82,12 +78,8 @@ class ServiceSupervisorNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> PhasedSupervisor:
         return components.supervisor(params, self.dt_s)
 
-    def make_monitor(self, params: Mapping[str, Any]) -> ServiceSupervisorMonitor:
-        return ServiceSupervisorMonitor(self.dt_s)
 
-
-def main(args=None) -> int:
-    return lockstep_main(ServiceSupervisorNode, args)
+main = main_of(ServiceSupervisorNode)
 
 
 if __name__ == "__main__":

@@ -197,7 +197,7 @@ class _Run:
             executor = EventsExecutor(context=context)
             executor.add_node(recorder)
             # Always with a timeout: without one the EventsExecutor busy-waits in this rclpy build
-            # (raps_lockstep.node.spin).
+            # (raps_lockstep.node_main.spin).
             while not recorder.done.done():
                 executor.spin_until_future_complete(recorder.done, timeout_sec=POLL_PERIOD_S)
             executor.shutdown()
