@@ -11,6 +11,9 @@ import os
 from pathlib import Path
 from typing import Any, Mapping
 
+from raps_analysis import kpi
+
+
 class UnwrittenFiles(OSError):
     """Outputs that could not be written (a full disk), each with why; the others were written."""
 
@@ -24,13 +27,6 @@ class UnwrittenFiles(OSError):
         return [f"cannot write {path}: {why}" for path, why in self.failures]
 
 
-KPI_UNITS = {
-    "sim_time_s": "s", "energy_consumed_kwh": "kWh", "energy_traction_kwh": "kWh", "energy_aux_kwh": "kWh",
-    "energy_regen_kwh": "kWh", "energy_chopper_kwh": "kWh", "energy_genset_kwh": "kWh", "fuel_kg": "kg",
-    "co2_kg": "kg", "soc_start": "-", "soc_end": "-", "soc_estimated_end": "-",
-    "peak_propulsion_efficiency": "-", "energy_balance_error_kwh": "kWh", "wall_time_s": "s",
-    "energy_regen_generated_kwh": "kWh", "energy_balance_relative_error": "-", "energy_throughput_kwh": "kWh",
-}
 PLOT_TITLES = {
     "speed_torque_power": "Speed, torque and power (seed 002 Fig. 11)",
     "cumulative_energy": "Cumulative energy (seed 002 Fig. 12)",
@@ -60,7 +56,7 @@ def _table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> list[str]:
 def kpi_section(result: Mapping[str, Any]) -> list[str]:
     kpis = result["kpis"]
     return ["## KPIs", ""] + _table(("KPI", "value", "unit"),
-                                    [(k, v, KPI_UNITS.get(k, "")) for k, v in kpis.items()])
+                                    [(k, v, kpi.unit_of(k)) for k, v in kpis.items()])
 
 
 def energy_section(result: Mapping[str, Any]) -> list[str]:

@@ -169,20 +169,33 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
     }
 
 
-_UNITS = (("sim_time_s", "simulated time", "s", "{:.1f}"), ("wall_time_s", "wall time", "s", "{:.3f}"),
-          ("energy_consumed_kwh", "energy consumed (pack, net)", "kWh", "{:.4f}"),
-          ("energy_traction_kwh", "traction (drive DC, motoring)", "kWh", "{:.4f}"),
-          ("energy_aux_kwh", "aux + equipment", "kWh", "{:.4f}"),
-          ("energy_regen_kwh", "regen accepted by the pack", "kWh", "{:.4f}"),
-          ("energy_chopper_kwh", "braking chopper", "kWh", "{:.4f}"),
-          ("energy_genset_kwh", "genset to bus", "kWh", "{:.4f}"),
-          ("energy_charger_kwh", "charger to bus", "kWh", "{:.4f}"),
-          ("fuel_kg", "fuel", "kg", "{:.4f}"), ("co2_kg", "CO2", "kg", "{:.4f}"),
-          ("soc_start", "SOC start", "-", "{:.4f}"), ("soc_end", "SOC end", "-", "{:.4f}"),
-          ("soc_estimated_end", "SOC estimated end", "-", "{:.4f}"),
-          ("peak_propulsion_efficiency", "peak propulsion efficiency (transient)", "-", "{:.4f}"),
-          ("propulsion_efficiency_steady_peak", "peak propulsion efficiency (steady speed)", "-", "{:.4f}"),
-          ("energy_balance_error_kwh", "energy balance error", "kWh", "{:.3e}"))
+# The unit of a KPI, read from its name (units are in the names): its suffix, else one of these.
+_UNIT_SUFFIXES = (("_l_per_100km", "l/100 km"), ("_kwh", "kWh"), ("_kg", "kg"), ("_usd", "USD"), ("_s", "s"),
+                  ("_w", "W"), ("_a", "A"), ("_m", "m"), ("_hours_avoided", "h"))
+_DIMENSIONLESS = ("soc_", "efficiency", "relative_error", "per_day")
+
+# The in-process engine's and the graph's summary: (KPI, label, format); the unit is unit_of(KPI).
+RUN_SUMMARY = (("sim_time_s", "simulated time", "{:.1f}"), ("wall_time_s", "wall time", "{:.3f}"),
+               ("energy_consumed_kwh", "energy consumed (pack, net)", "{:.4f}"),
+               ("energy_traction_kwh", "traction (drive DC, motoring)", "{:.4f}"),
+               ("energy_aux_kwh", "aux + equipment", "{:.4f}"),
+               ("energy_regen_kwh", "regen accepted by the pack", "{:.4f}"),
+               ("energy_chopper_kwh", "braking chopper", "{:.4f}"), ("energy_genset_kwh", "genset to bus", "{:.4f}"),
+               ("energy_charger_kwh", "charger to bus", "{:.4f}"), ("fuel_kg", "fuel", "{:.4f}"),
+               ("co2_kg", "CO2", "{:.4f}"), ("soc_start", "SOC start", "{:.4f}"), ("soc_end", "SOC end", "{:.4f}"),
+               ("soc_estimated_end", "SOC estimated end", "{:.4f}"),
+               ("peak_propulsion_efficiency", "peak propulsion efficiency (transient)", "{:.4f}"),
+               ("propulsion_efficiency_steady_peak", "peak propulsion efficiency (steady speed)", "{:.4f}"),
+               ("energy_balance_error_kwh", "energy balance error", "{:.3e}"))
+
+
+def unit_of(key: str) -> str:
+    """The unit of the KPI ``key`` from its name: ``kWh`` for ``*_kwh``, ``-`` for a SOC, an efficiency,
+    a ratio; ``""`` for a count, a flag or a text."""
+    for suffix, unit in _UNIT_SUFFIXES:
+        if key.endswith(suffix):
+            return unit
+    return "-" if any(part in key for part in _DIMENSIONLESS) else ""
 
 
 def json_ready(value: Any) -> Any:
@@ -203,21 +216,21 @@ def json_ready(value: Any) -> Any:
     return value
 
 
-def print_table(kpis: Mapping[str, Any], rows: Sequence[tuple[str, str, str, str]], *,
+def print_table(kpis: Mapping[str, Any], rows: Sequence[tuple[str, str, str]], *,
                 skip_missing: bool = True) -> None:
-    """``rows`` of (key, label, unit, format) as a human table of ``kpis``; a NaN or None is n/a, a
-    key not in ``kpis`` is left out (``skip_missing``) or n/a."""
-    width = max(len(label) for _, label, _, _ in rows)
-    for key, label, unit, fmt in rows:
+    """``rows`` of (key, label, format) as a human table of ``kpis``, each with :func:`unit_of` its key;
+    a NaN or None is n/a, a key not in ``kpis`` is left out (``skip_missing``) or n/a."""
+    width = max(len(label) for _, label, _ in rows)
+    for key, label, fmt in rows:
         if key not in kpis and skip_missing:
             continue
         value = kpis.get(key)
         text = "n/a" if value is None or (isinstance(value, float) and math.isnan(value)) else fmt.format(value)
-        print(f"  {label:<{width}}  {text:>12} {unit}")
+        print(f"  {label:<{width}}  {text:>12} {unit_of(key)}")
 
 
 def print_summary(kpis: Mapping[str, Any], as_json: bool) -> None:
     """A human table; with ``as_json`` one JSON object as the last line of stdout (NaN → null)."""
-    print_table(kpis, _UNITS)
+    print_table(kpis, RUN_SUMMARY)
     if as_json:
         print(json.dumps(json_ready(kpis), sort_keys=True))

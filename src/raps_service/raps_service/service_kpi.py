@@ -133,26 +133,23 @@ def compute(series: Mapping[str, np.ndarray], baseline: Mapping[str, np.ndarray]
     return kpis
 
 
-_SUMMARY = (("fuel_kg", "fuel, RAPS", "kg", "{:.3f}"), ("baseline_fuel_kg", "fuel, idling baseline", "kg", "{:.3f}"),
-            ("fuel_saved_kg", "fuel saved", "kg", "{:.3f}"),
-            ("fuel_saved_anti_idling_kg", "  of it by anti-idling", "kg", "{:.3f}"),
-            ("fuel_saved_regen_kg", "  of it by regeneration", "kg", "{:.3f}"),
-            ("fuel_saved_other_kg", "  of it otherwise (charging, mass)", "kg", "{:.3f}"),
-            ("fuel_l_per_100km", "fuel, RAPS", "l/100 km", "{:.2f}"),
-            ("baseline_fuel_l_per_100km", "fuel, baseline", "l/100 km", "{:.2f}"),
-            ("co2_kg", "CO2, RAPS", "kg", "{:.2f}"), ("baseline_co2_kg", "CO2, baseline", "kg", "{:.2f}"),
-            ("co2_saved_kg", "CO2 saved", "kg", "{:.2f}"), ("idle_hours_avoided", "idle hours avoided", "h", "{:.2f}"),
-            ("energy_regen_kwh", "regenerated into the bus", "kWh", "{:.3f}"),
-            ("energy_genset_kwh", "engine charging into the bus", "kWh", "{:.3f}"),
-            ("energy_aux_kwh", "auxiliary loads", "kWh", "{:.3f}"),
-            ("energy_plug_in_kwh", "overnight plug-in (grid)", "kWh", "{:.3f}"),
-            ("soc_end", "SOC end", "-", "{:.4f}"), ("soc_min", "SOC min", "-", "{:.4f}"),
-            ("life_cycles_per_day", "life cycles per day", "-", "{:.4f}"),
-            ("pack_cost_5y_usd", "pack cost over 5 years", "USD", "{:.0f}"),
-            ("fuel_saved_5y_usd", "fuel saved over 5 years", "USD", "{:.0f}"),
-            ("energy_balance_error_kwh", "energy balance error", "kWh", "{:.3e}"),
-            ("energy_throughput_kwh", "energy throughput", "kWh", "{:.3f}"),
-            ("wall_time_s", "wall time", "s", "{:.2f}"))
+# (KPI, label, format); the unit is raps_analysis.kpi.unit_of(KPI), as in the APLA100-E's summary.
+_SUMMARY = (("fuel_kg", "fuel, RAPS", "{:.3f}"), ("baseline_fuel_kg", "fuel, idling baseline", "{:.3f}"),
+            ("fuel_saved_kg", "fuel saved", "{:.3f}"), ("fuel_saved_anti_idling_kg", "  of it by anti-idling", "{:.3f}"),
+            ("fuel_saved_regen_kg", "  of it by regeneration", "{:.3f}"),
+            ("fuel_saved_other_kg", "  of it otherwise (charging, mass)", "{:.3f}"),
+            ("fuel_l_per_100km", "fuel, RAPS", "{:.2f}"), ("baseline_fuel_l_per_100km", "fuel, baseline", "{:.2f}"),
+            ("co2_kg", "CO2, RAPS", "{:.2f}"), ("baseline_co2_kg", "CO2, baseline", "{:.2f}"),
+            ("co2_saved_kg", "CO2 saved", "{:.2f}"), ("idle_hours_avoided", "idle hours avoided", "{:.2f}"),
+            ("energy_regen_kwh", "regenerated into the bus", "{:.3f}"),
+            ("energy_genset_kwh", "engine charging into the bus", "{:.3f}"),
+            ("energy_aux_kwh", "auxiliary loads", "{:.3f}"), ("energy_plug_in_kwh", "overnight plug-in (grid)", "{:.3f}"),
+            ("soc_end", "SOC end", "{:.4f}"), ("soc_min", "SOC min", "{:.4f}"),
+            ("life_cycles_per_day", "life cycles per day", "{:.4f}"),
+            ("pack_cost_5y_usd", "pack cost over 5 years", "{:.0f}"),
+            ("fuel_saved_5y_usd", "fuel saved over 5 years", "{:.0f}"),
+            ("energy_balance_error_kwh", "energy balance error", "{:.3e}"),
+            ("energy_throughput_kwh", "energy throughput", "{:.3f}"), ("wall_time_s", "wall time", "{:.2f}"))
 
 
 def print_summary(kpis: Mapping[str, Any]) -> None:
