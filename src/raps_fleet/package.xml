@@ -12,6 +12,7 @@
   <exec_depend>raps_plant</exec_depend>
   <exec_depend>raps_bms</exec_depend>
   <exec_depend>raps_controller</exec_depend>
+  <exec_depend>raps_service</exec_depend>
   <exec_depend>raps_lockstep</exec_depend>
   <exec_depend>raps_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>

@@ -27,6 +27,8 @@ setup(
     entry_points={
         'console_scripts': [
             'cycle_vehicle_node = raps_service.cycle_vehicle_node:main',
+            'live_supervisor_node = raps_service.live_supervisor_node:main',
+            'live_vehicle_node = raps_service.live_vehicle_node:main',
             'powertrain_node = raps_service.powertrain_node:main',
             'service_supervisor_node = raps_service.service_supervisor_node:main',
         ],

@@ -148,16 +148,34 @@ SERVICE_TOPICS: tuple[Topic, ...] = (
     Topic(TF_TOPIC, "tf2_msgs/msg/TFMessage", None, "cycle_vehicle", (), None),
 )
 
+# Live mode of the service vehicles (raps run --live --vehicle service_van): the drive cycle replaced by the
+# task server's command (held, not a step topic). The vehicle commits each interval one step ahead on
+# wheel/next, so the supervisor decides for interval k at t_k knowing it (raps_service.live_vehicle).
+LIVE_SERVICE_NODES: tuple[NodeSpec, ...] = (
+    NodeSpec("live_supervisor", "raps_service", "live_supervisor_node", "raps_service.live_supervisor_node"),
+    SERVICE_NODES[1],                                 # the powertrain, unchanged
+    NodeSpec("live_vehicle", "raps_service", "live_vehicle_node", "raps_service.live_vehicle_node"),
+    SERVICE_NODES[3],                                 # raps_bms's battery, unchanged
+)
+_LIVE_PUBLISHER = {"service_supervisor": "live_supervisor", "cycle_vehicle": "live_vehicle"}
+LIVE_SERVICE_TOPICS: tuple[Topic, ...] = tuple(
+    Topic(t.name, t.msg_type, t.signal, _LIVE_PUBLISHER.get(t.publisher, t.publisher),
+          tuple(_LIVE_PUBLISHER.get(s, s) for s in t.subscribers), t.series) for t in SERVICE_TOPICS) + (
+    Topic("wheel/next", "raps_msgs/msg/WheelDemand", None, "live_vehicle", ("live_supervisor",), "wheel_next"),)
+
 PHASE_TOPIC = "mission/phase"
 APLA100E = VehicleGraph("apla100e", NODES, TOPICS)
 SERVICE = VehicleGraph("service", SERVICE_NODES, SERVICE_TOPICS)
+SERVICE_LIVE = VehicleGraph("service_live", LIVE_SERVICE_NODES, LIVE_SERVICE_TOPICS)
 # Vehicle configuration (raps_bringup/config/<name>.yaml) -> its graph.
 GRAPHS: dict[str, VehicleGraph] = {"apla100e": APLA100E, "service_van": SERVICE, "service_truck_pto": SERVICE}
+# ... and its graph in live mode, where it differs.
+LIVE_GRAPHS: dict[str, VehicleGraph] = {"service_van": SERVICE_LIVE, "service_truck_pto": SERVICE_LIVE}
 
 
 def _every_node() -> dict[str, NodeSpec]:
     found: dict[str, NodeSpec] = {}
-    for g in GRAPHS.values():
+    for g in (*GRAPHS.values(), *LIVE_GRAPHS.values()):
         for n in g.nodes:
             if found.setdefault(n.name, n) != n:
                 raise ValueError(f"node name {n.name!r} means two different nodes")

@@ -44,5 +44,11 @@ def default_fleet_file() -> Path:
     return share_file("raps_fleet", "config", "fleet.yaml")
 
 
+def service_fleet_file() -> Path:
+    """The installed ``share/raps_fleet/config/service_fleet.yaml``: a service vehicle's task speeds, given
+    after :func:`default_fleet_file`."""
+    return share_file("raps_fleet", "config", "service_fleet.yaml")
+
+
 def load_fleet_setup(path: str | Path) -> FleetSetup:
     return fleet_setup(load_parameter_file(path))

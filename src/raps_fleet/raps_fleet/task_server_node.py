@@ -49,7 +49,7 @@ from raps_msgs.msg import PackState, TaskCommand
 
 from raps_lockstep.ros_parameters import NodeParameters, ParameterError
 
-from raps_fleet import forecast, vda5050
+from raps_fleet import forecast, service_forecast, vda5050
 from raps_fleet.chargers import ChargerSet
 from raps_fleet.interface import ManagedVehicle
 from raps_fleet.task_list import load_task_list
@@ -75,9 +75,17 @@ class TaskServerNode(Node):
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__("task_server", automatically_declare_parameters_from_overrides=True, **node_kwargs)
         parameters = NodeParameters(self)
-        built = parameters.sections({**forecast.SECTIONS, "track_map": TrackMapParams, "tasks": TaskParams})
-        model = forecast.VehicleModel(**{k: built[k] for k in forecast.SECTIONS})
-        self.manager = TaskManager(forecast.EnergyForecaster(model), self._chargers(parameters.given),
+        kind = self._declare("vehicle_kind", "apla100e", "the vehicle whose models forecast its tasks: apla100e, "
+                                                         "or a seed-000 service vehicle (raps_fleet.service_forecast)")
+        model_sections = forecast.SECTIONS if kind == "apla100e" else service_forecast.SECTIONS
+        built = parameters.sections({**model_sections, "track_map": TrackMapParams, "tasks": TaskParams})
+        try:
+            forecaster = (forecast.EnergyForecaster(forecast.VehicleModel(**{k: built[k] for k in model_sections}))
+                          if kind == "apla100e" else
+                          service_forecast.ServiceForecaster(service_forecast.ServiceVehicleModel.from_params(kind, built)))
+        except ValueError as err:
+            raise ParameterError(str(err)) from None
+        self.manager = TaskManager(forecaster, self._chargers(parameters.given),
                                    TrackMap(built["track_map"]), built["tasks"])
         self.feedback_period_s = self._declare("feedback_period_s", 0.5, "wall-clock period of action feedback [s]")
         self.startup_wait_s = self._declare("startup_wait_s", 30.0, "wall-clock time a goal waits for the vehicle "

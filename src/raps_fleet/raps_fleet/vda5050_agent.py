@@ -345,10 +345,16 @@ class Vda5050Agent(InstantActions):
         return vda5050.visualization(self.headers, self.track, self._status)
 
     def factsheet_message(self) -> dict[str, Any]:
-        return vda5050.factsheet(self.headers, model=self.model, params=self.params,
-                                 state_interval_s=self.state_interval_s,
-                                 visualization_interval_s=self.visualization_interval_s,
-                                 max_string_lens=self.limits.string_lens(), max_array_lens=self.limits.array_lens())
+        # A vehicle model may state itself (raps_fleet.service_forecast); else the APLA100-E's factsheet.
+        build = getattr(self.model, "factsheet", None)
+        if build is None:
+            return vda5050.factsheet(self.headers, model=self.model, params=self.params,
+                                     state_interval_s=self.state_interval_s,
+                                     visualization_interval_s=self.visualization_interval_s,
+                                     max_string_lens=self.limits.string_lens(), max_array_lens=self.limits.array_lens())
+        return build(self.headers, params=self.params, state_interval_s=self.state_interval_s,
+                     visualization_interval_s=self.visualization_interval_s,
+                     max_string_lens=self.limits.string_lens(), max_array_lens=self.limits.array_lens())
 
     def connection_message(self, state: str) -> dict[str, Any]:
         return vda5050.connection(self.headers, state)

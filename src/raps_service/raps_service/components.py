@@ -14,7 +14,10 @@ from raps_service.config import POWERTRAIN_SECTIONS, SECTIONS, powertrain_from_s
 from raps_service.cycle_vehicle import CycleVehicle
 from raps_service.day_phase import PhasedSupervisor
 from raps_service.ees import PackBuild, build_pack
+from raps_service.live_supervisor import LiveSupervisor
+from raps_service.live_vehicle import LiveVehicle
 from raps_service.powertrain import Powertrain
+from raps_service.route_drive import LiveDriveParams
 from raps_service.service_day import build_day
 from raps_service.supervisor import Supervisor
 from raps_service.vehicle_body import VehicleBody
@@ -22,8 +25,8 @@ from raps_service.vehicle_body import VehicleBody
 _BODY_SECTIONS = {"vehicle": SECTIONS["vehicle"], "ees": SECTIONS["ees"], "bms": BmsParams}
 CYCLE_VEHICLE_SECTIONS: dict[str, type] = {**_BODY_SECTIONS, "day": SECTIONS["day"]}
 SUPERVISOR_SECTIONS: dict[str, type] = {"supervisor": SECTIONS["supervisor"], **CYCLE_VEHICLE_SECTIONS}
-__all__ = ["CYCLE_VEHICLE_SECTIONS", "POWERTRAIN_SECTIONS", "SUPERVISOR_SECTIONS", "cycle_vehicle", "powertrain",
-           "supervisor"]
+__all__ = ["CYCLE_VEHICLE_SECTIONS", "LIVE_SUPERVISOR_SECTIONS", "LIVE_VEHICLE_SECTIONS", "POWERTRAIN_SECTIONS",
+           "SUPERVISOR_SECTIONS", "cycle_vehicle", "live_supervisor", "live_vehicle", "powertrain", "supervisor"]
 
 
 def _body(params: Mapping[str, Any]) -> tuple[VehicleBody, PackBuild]:
@@ -48,3 +51,21 @@ def supervisor(params: Mapping[str, Any], dt_s: float) -> PhasedSupervisor:
     body, pack = _body(params)
     day = build_day(params["day"], dt_s)
     return PhasedSupervisor(Supervisor(params["supervisor"], day=day, body=body, soc_floor=pack.soc_floor))
+
+
+# Live mode (raps run --live --vehicle service_van): the drive cycle replaced by the task server's command.
+LIVE_VEHICLE_SECTIONS: dict[str, type] = {**_BODY_SECTIONS, "live_drive": LiveDriveParams}
+LIVE_SUPERVISOR_SECTIONS: dict[str, type] = {"supervisor": SECTIONS["supervisor"], "day": SECTIONS["day"],
+                                             "ees": SECTIONS["ees"], "bms": BmsParams}
+
+
+def live_vehicle(params: Mapping[str, Any], dt_s: float) -> LiveVehicle:
+    """The live vehicle (LIVE_VEHICLE_SECTIONS): the body with M_EES of the pack, driven by commands."""
+    body, _ = _body(params)
+    return LiveVehicle(body, params["live_drive"], dt_s)
+
+
+def live_supervisor(params: Mapping[str, Any]) -> LiveSupervisor:
+    """The live supervisor (LIVE_SUPERVISOR_SECTIONS) with the pack's SOC floor."""
+    pack = build_pack(params["ees"], params["bms"])
+    return LiveSupervisor(params["supervisor"], params["day"], soc_floor=pack.soc_floor)

@@ -117,20 +117,30 @@ class Supervisor:
         if self.baseline:
             return False, RapsCommand(engine_on=True, stationary=work_site, aux_follow_w=aux,
                                       max_dc_power_w=aux), core_signals.PowerFlow(0.0)
-        p = self.params
-        soc = pack.soc_estimated
-        if soc < self.soc_low:
-            latched = True
-        elif soc >= self.soc_high:
-            latched = False
-        regen = braking and self.day.interval(k)[0] > p.regen_min_speed_mps and soc < p.soc_full
-        standing_engine_off = work_site or p.engine_off_at_traffic_stops
-        engine_on = moving or latched or not standing_engine_off
-        efficient = (not math.isnan(powertrain.charge_efficiency)
-                     and powertrain.charge_efficiency >= p.charge_min_engine_efficiency)
-        charge = engine_on and not braking and (latched or (soc < self.soc_high and efficient))
-        command = RapsCommand(engine_on=engine_on, regen_enabled=regen, charge_enabled=charge,
-                              pto_active=regen or charge, stationary=work_site, aux_follow_w=0.0,
-                              max_dc_power_w=max(pack.charge_power_limit_w + aux, 0.0), soc_used=soc,
-                              charge_latched=latched)
+        latched, command = decide_interval(self.params, self.soc_low, self.soc_high, latched, pack=pack,
+                                           powertrain=powertrain, moving=moving, braking=braking,
+                                           speed_mps=self.day.interval(k)[0], work_site=work_site, aux_w=aux)
         return latched, command, core_signals.PowerFlow(aux)
+
+
+def decide_interval(p: SupervisorParams, soc_low: float, soc_high: float, latched: bool, *,
+                    pack: core_signals.PackState, powertrain: PowertrainState, moving: bool, braking: bool,
+                    speed_mps: float, work_site: bool, aux_w: float) -> tuple[bool, RapsCommand]:
+    """Seed 000's rules (module docstring) for one interval from its facts: (the latch, the command).
+    The service day's supervisor takes the facts from the day; live mode's from the commanded interval
+    (raps_service.live_supervisor)."""
+    soc = pack.soc_estimated
+    if soc < soc_low:
+        latched = True
+    elif soc >= soc_high:
+        latched = False
+    regen = braking and speed_mps > p.regen_min_speed_mps and soc < p.soc_full
+    standing_engine_off = work_site or p.engine_off_at_traffic_stops
+    engine_on = moving or latched or not standing_engine_off
+    efficient = (not math.isnan(powertrain.charge_efficiency)
+                 and powertrain.charge_efficiency >= p.charge_min_engine_efficiency)
+    charge = engine_on and not braking and (latched or (soc < soc_high and efficient))
+    return latched, RapsCommand(engine_on=engine_on, regen_enabled=regen, charge_enabled=charge,
+                                pto_active=regen or charge, stationary=work_site, aux_follow_w=0.0,
+                                max_dc_power_w=max(pack.charge_power_limit_w + aux_w, 0.0), soc_used=soc,
+                                charge_latched=latched)

@@ -180,10 +180,14 @@ def main(namespace: argparse.Namespace) -> int:
     if args.cpus is not None:
         os.sched_setaffinity(0, args.cpus)
     if args.live or args.fleet is not None:
+        from raps_bringup.graph import service_live
+        if service_live.wanted(args):
+            # Seed-000 service vehicles kept up for a fleet stack (raps_bringup.graph.service_live).
+            return int(service_live.main(args))
         # Vehicles that may differ, kept up for a fleet stack (raps_bringup.graph.live).
         if args.engine != 'graph' or args.vehicle != 'apla100e':
-            raise CommandError('--live and --fleet run the APLA100-E node graph: leave out --engine '
-                               'inprocess and --vehicle (a fleet file names each vehicle\'s configuration)')
+            raise CommandError('--live and --fleet of the APLA100-E run its node graph: leave out --engine '
+                               'inprocess (a fleet file names each vehicle\'s configuration)')
         from raps_bringup.graph import live
         return int(live.main(args))
     if args.rate is not None or args.vda5050 is not None:

@@ -1,0 +1,252 @@
+"""``raps run --live --vehicle service_van|service_truck_pto`` (and ``--live --fleet F`` of service vehicles):
+seed 000's service vehicles kept up in real time for a fleet stack, as ``raps_bringup.graph.live`` keeps
+the APLA100-E.
+
+The graph is ``raps_core.graph.SERVICE_LIVE`` per vehicle: the live vehicle (the drive cycle replaced by
+the task server's command, raps_service.live_vehicle), the powertrain and the battery unchanged, and the
+live supervisor (seed 000's rules on the commanded interval, raps_service.live_supervisor). Beside it,
+each vehicle's task server (``raps_fleet``'s ``task_server_node``, ``vehicle_kind`` the vehicle's
+configuration, so it forecasts with the service vehicle's models: raps_fleet.service_forecast) serves the
+``task`` action and, with ``--vda5050``, the VDA 5050 bridge; its parameter files are the vehicle's
+node parameter file, ``fleet.yaml`` (site map, chargers) and ``service_fleet.yaml`` (a road vehicle's
+task speeds). Clock, QoS, bag and exit status are live mode's (raps_bringup.graph.live).
+
+Vehicles: ``--vehicle`` (``--vehicles N``/``--namespace`` alike), or a fleet file whose vehicles are
+all service vehicles (``config: service_van`` or ``service_truck_pto``, or such a file): ``name``,
+``config``, ``start_soc`` (ees.initial_soc), ``start_chainage_m`` (live_drive.initial_position_m),
+``set`` (overrides; ``live_drive.*`` goes to the live vehicle and the task server), ``tasks``. A fleet
+file that mixes them with the APLA100-E is refused: one run holds one kind of node graph.
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from raps_bringup import CommandError
+from raps_bringup.dds import discovery, shutdown
+from raps_bringup.graph import graph_processes
+from raps_bringup.graph.graph_config import GraphConfig, SideNode
+from raps_bringup.graph.graph_run import run_graph
+from raps_bringup.run import overrides, run_checks
+from raps_bringup.run.options import RunOptions
+from raps_core import graph
+from raps_core.graph import NodeSpec
+from raps_core.parameters import load_parameter_file
+from raps_core.yaml_reader import read_yaml
+
+TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
+LIVE_DRIVE = "live_drive"
+ENTRY_KEYS = ("name", "config", "start_soc", "start_chainage_m", "set", "tasks")
+
+
+@dataclass(frozen=True)
+class ServiceVehicle:
+    namespace: str
+    config: Any                          # raps_service.config.ServiceConfig, every override applied
+    live_drive: Mapping[str, Any]        # live_drive.* node parameters
+    tasks: tuple[Any, ...]               # raps_fleet.tasks.Task, queued at start
+
+
+def _service_names() -> tuple[str, ...]:
+    from raps_service.config import VEHICLES
+    return VEHICLES
+
+
+def is_service(config: str | None) -> bool:
+    """A configuration name or file of a seed-000 service vehicle (it has a day and an engine)."""
+    if not config:
+        return False
+    if "/" not in config and not config.endswith((".yaml", ".yml")):
+        return config in _service_names()
+    try:
+        return {"day", "engine"} <= set(load_parameter_file(Path(config)))
+    except (OSError, ValueError):
+        return False
+
+
+def wanted(args: RunOptions) -> bool:
+    """Is this live or fleet run one of service vehicles? CommandError for a fleet file that mixes."""
+    if args.vehicle != "apla100e":
+        return True
+    if not args.fleet:
+        return is_service(args.config)
+    try:
+        document = read_yaml(Path(args.fleet), "fleet file")
+        entries = document["vehicles"] if isinstance(document, dict) else []
+        kinds = {is_service(_entry_config(e, Path(args.fleet).parent) if isinstance(e, dict) and "config" in e
+                            else args.config) for e in entries if isinstance(e, dict)}
+    except (ValueError, KeyError, TypeError):
+        return False                   # the APLA100-E's fleet loader says what is wrong
+    if kinds == {True, False}:
+        raise CommandError(f"fleet file {args.fleet}: it mixes the APLA100-E and seed-000 service vehicles; one "
+                           "run holds one kind of node graph: run them as two fleets on two ROS domains")
+    return kinds == {True}
+
+
+def _entry_config(entry: Mapping[str, Any], base: Path) -> str:
+    value = str(entry["config"])
+    if "/" not in value and not value.endswith((".yaml", ".yml")):
+        return value
+    path = Path(value)
+    return str(path if path.is_absolute() else base / path)
+
+
+def _split_set(given: Any, where: str) -> tuple[dict[str, dict[str, Any]], dict[str, Any]]:
+    """A fleet entry's ``set`` as (configuration overrides, live_drive node parameters)."""
+    if given is None:
+        return {}, {}
+    if not isinstance(given, dict):
+        raise ValueError(f"{where}: set must be a mapping of section.field: value, got {given!r}")
+    config: dict[str, dict[str, Any]] = {}
+    drive: dict[str, Any] = {}
+    for name, value in given.items():
+        items = ([(str(name), str(k), v) for k, v in value.items()] if isinstance(value, dict)
+                 else [(*str(name).partition(".")[::2], value)])
+        for section, field, item in items:
+            if not section or not field:
+                raise ValueError(f"{where}: set {name!r}: write it section.field, e.g. day.work_site_aux_power_w")
+            if section == LIVE_DRIVE:
+                drive[f"{LIVE_DRIVE}.{field}"] = item
+            else:
+                config.setdefault(section, {})[field] = item
+    return config, drive
+
+
+def _check_drive(values: Mapping[str, Any], where: str) -> dict[str, Any]:
+    from raps_core.parameters import from_mapping
+    from raps_service.route_drive import LiveDriveParams
+    plain = {k.split(".", 1)[1]: v for k, v in values.items()}
+    try:
+        from_mapping(LiveDriveParams, plain, prefix=LIVE_DRIVE + ".")
+    except ValueError as err:
+        raise ValueError(f"{where}: {err}") from None
+    return dict(values)
+
+
+def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
+    """The run's service vehicles, validated (nothing started, nothing written); ValueError naming the culprit."""
+    from raps_fleet.task_list import tasks_from_list
+    from raps_service.config import load_config
+    for option in args.given({"step_s": None, "gradient_permille": None}):
+        raise ValueError(f"--{option.replace('_', '-')} does not apply to a service vehicle (its step is sim.step_s)")
+    if args.composed is not None:
+        raise ValueError("--composed does not apply to a service vehicle: its graph runs a process per node")
+    cli = overrides.of(args.set, args.initial_soc, overrides.SERVICE_INITIAL_SOC)
+    cli_drive = {f"{LIVE_DRIVE}.{k}": v for k, v in cli.pop(LIVE_DRIVE, {}).items()}
+    vehicles: list[ServiceVehicle] = []
+    if not args.fleet:
+        run_checks.check_namespace(args.namespace)
+        source = args.config or args.vehicle
+        cfg = load_config(source, cli)
+        drive = _check_drive(cli_drive, "--set")
+        vehicles = [ServiceVehicle(ns, cfg, drive, ()) for ns in args.namespaces]
+    else:
+        if args.namespace or args.vehicles != 1:
+            raise ValueError("--fleet names the vehicles: leave out --namespace and --vehicles")
+        path = Path(args.fleet)
+        document = read_yaml(path, "fleet file")
+        if not isinstance(document, dict) or set(document) != {"vehicles"} or not isinstance(document["vehicles"], list):
+            raise ValueError(f"fleet file {path}: one key, vehicles (a list of vehicles)")
+        for i, entry in enumerate(document["vehicles"]):
+            where = f"fleet file {path}: vehicles[{i}]"
+            name = entry.get("name") if isinstance(entry, dict) else None
+            if not isinstance(name, str) or not name.isidentifier():
+                raise ValueError(f"{where}: name = {name!r} must be letters, digits and '_' (it becomes the namespace)")
+            where = f"fleet file {path}: vehicle {name}"
+            unknown = sorted(str(k) for k in entry if k not in ENTRY_KEYS)
+            if unknown:
+                raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a service vehicle has "
+                                 f"{', '.join(ENTRY_KEYS)}")
+            if any(v.namespace == f"/{name}" for v in vehicles):
+                raise ValueError(f"{where}: the name is given twice")
+            own, own_drive = _split_set(entry.get("set"), where)
+            soc = entry.get("start_soc")
+            if soc is not None:
+                own = overrides.merge(own, overrides.of((), soc, overrides.SERVICE_INITIAL_SOC))
+            chainage = entry.get("start_chainage_m")
+            if chainage is not None:
+                own_drive[f"{LIVE_DRIVE}.initial_position_m"] = chainage
+            source = _entry_config(entry, path.parent) if "config" in entry else (args.config or args.vehicle)
+            try:
+                cfg = load_config(source, overrides.merge(cli, own))
+                tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
+            except ValueError as err:
+                raise ValueError(f"{where}: {err}") from None
+            vehicles.append(ServiceVehicle(f"/{name}", cfg, _check_drive({**cli_drive, **own_drive}, where), tasks))
+        steps = {v.config.step_s for v in vehicles}
+        if len(steps) > 1:
+            raise ValueError(f"fleet file {path}: the vehicles share one clock, but their sim.step_s differ")
+    discovery.needs_profile(graph_processes.process_count(
+        len(vehicles), len(graph.SERVICE_LIVE.nodes), None, len(vehicles)) + 1)
+    return tuple(vehicles)
+
+
+def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: Path) -> GraphConfig:
+    """The GraphConfig of the run; writes each vehicle's node parameter file and task list."""
+    from raps_fleet.config import default_fleet_file, service_fleet_file
+    from raps_fleet.task_list import task_list_text
+    from raps_service import node_parameters
+    files: dict[str, Path] = {}
+    per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
+    sides = []
+    for v in vehicles:
+        directory = out_dir / "vehicles" / graph_processes.log_name(v.namespace)
+        params_file = node_parameters.write(v.config, directory / "parameters.yaml", v.config.name).resolve()
+        files[v.namespace] = params_file
+        model = v.config.name if v.config.name in graph.GRAPHS else "service_van"
+        per_vehicle[v.namespace] = {"live_vehicle": {"robot_model": model, **v.live_drive}}
+        parameters: dict[str, Any] = {
+            "vehicle_kind": model, **v.live_drive,
+            "vda5050.serial_number": graph_processes.log_name(v.namespace) if v.namespace else model}
+        if v.tasks:
+            task_file = (directory / "tasks.yaml").resolve()
+            task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
+            parameters["task_list"] = str(task_file)
+        if args.vda5050:
+            parameters["vda5050.broker_url"] = args.vda5050
+        sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), service_fleet_file()),
+                              parameters))
+    first = vehicles[0]
+    return GraphConfig(
+        params_file=files[first.namespace], step_s=float(first.config.step_s),
+        namespaces=tuple(v.namespace for v in vehicles), bag_dir=out_dir / "bag", log_dir=out_dir / "logs",
+        overrides={}, nodes=graph.SERVICE_LIVE.nodes, topics=graph.SERVICE_LIVE.topics, window=1,
+        realtime=True, best_effort=False, max_steps=None, domain_id=args.domain_id, live=True,
+        rate=float(args.rate or 1.0), vehicle_params_files=files, vehicle_overrides=per_vehicle,
+        side_nodes=tuple(sides), bag_compression=args.bag_compression)
+
+
+def main(args: RunOptions) -> int:
+    """A live run of service vehicles; the exit status (128 + the signal that ends it)."""
+    from raps_bringup.graph.live import check_broker
+    from raps_bringup.graph.orchestrator import lease_domain
+    if args.engine != "graph":
+        raise CommandError("--live runs the node graph: leave out --engine inprocess")
+    if not args.live:
+        raise CommandError("--fleet of service vehicles runs live only: give --live (a service day of one "
+                           "vehicle is raps run --vehicle service_van)")
+    try:
+        vehicles = vehicles_of(args)
+        if args.vda5050:
+            check_broker(args.vda5050)
+    except ValueError as err:
+        raise CommandError(str(err)) from None
+    info = sys.stderr if args.json else sys.stdout
+    with lease_domain(args) as lease:
+        try:
+            out_dir = run_checks.prepare_out_dir(Path(args.out)) if args.out else run_checks.default_out_dir()
+            cfg = config_for(args, vehicles, out_dir)
+        except (ValueError, OSError) as err:
+            raise CommandError(str(err)) from None
+        names = ", ".join(f"{v.namespace or '/'} ({v.config.name})" for v in vehicles)
+        print(f"{len(vehicles)} service vehicle(s) {names}, step {cfg.step_s:g} s, node graph live at "
+              f"{cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM, ROS domain {lease.domain_id}; "
+              f"bag {cfg.bag_dir}", file=info, flush=True)
+        result = run_graph(cfg, lease=lease)
+    print(f"raps run: {result.message}", file=sys.stderr)
+    where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
+             if result.steps_committed > 0 else "no step was recorded (no bag kept)")
+    print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
+    return shutdown.leave(result.exit_code, result.teardown_finished)

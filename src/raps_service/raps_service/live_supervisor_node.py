@@ -1,0 +1,95 @@
+"""Live supervisor node: PackState, PowertrainState, next WheelDemand (t_{k-1}), task/command (held) →
+RapsCommand, PowerFlow, MissionPhase (t_k).
+
+Seed 000's power-management rules on the commanded interval of ``raps run --live --vehicle service_van``,
+wrapped by :class:`raps_service.live_supervisor.LiveSupervisor`: ``wheel/next`` stamped t_{k-1} is the
+interval k the decision is for (raps_service.live_vehicle); the task server's command says whether the
+vehicle works (the work site's auxiliaries and the step's equipment on the bus) or stands plugged in
+(PowerFlow.charger_power_w: the charger into the bus, within what the pack takes). Parameters:
+``supervisor.*``, ``day.*`` (the auxiliary loads), ``ees.*``, ``bms.*`` and ``sim.step_s``.
+
+Status (:class:`LiveSupervisorMonitor`): the command (mode, task, step), the engine, the charger's power
+and the power the pack left unserved (ERROR when a demand went unserved since the last report).
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+from raps_msgs.msg import MissionPhase, PackState, PowerFlow
+from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as RapsCommandMsg
+from raps_msgs.msg import WheelDemand as WheelDemandMsg
+
+from raps_core import signals
+from raps_core.parameters import BACKWARD_STEP_S_RANGE
+from raps_lockstep import diagnostics
+from raps_lockstep.diagnostics import OK
+from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
+from raps_service import components
+from raps_service.live_supervisor import LiveSupervisor
+from raps_service.live_vehicle_node import hold_task_command
+from raps_service.signals import PowertrainState, RapsCommand, WheelDemand
+
+
+class LiveSupervisorMonitor(diagnostics.Monitor):
+    """The command, the engine, the charger and unserved power (outputs: RapsCommand, PowerFlow, MissionPhase)."""
+
+    ok_message = "OK"
+
+    def __init__(self, dt_s: float) -> None:
+        self.unserved = diagnostics.UnservedPower(dt_s)
+
+    def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
+        self.unserved.observe(inputs)
+
+    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
+               state: Any) -> None:
+        command, flow, phase = results
+        self.unserved.flag(status)
+        if command.charge_latched:
+            status.flag(OK, "engine charging at low SOC (latched until the high threshold)")
+        if flow.charger_power_w > 0.0:
+            status.flag(OK, f"plugged in, charger {flow.charger_power_w:.0f} W")
+        status.value("task_mode", phase.name)
+        status.value("task_id", phase.mission)
+        status.value("task_step", phase.index)
+        status.value("engine_on", command.engine_on)
+        status.value("regen_enabled", command.regen_enabled)
+        status.value("charge_enabled", command.charge_enabled)
+        status.value("aux_power_w", flow.aux_power_w)
+        status.value("equipment_power_w", flow.equipment_power_w)
+        status.value("charger_power_w", flow.charger_power_w)
+        self.unserved.values(status, inputs)
+        self.unserved.reported()
+
+
+class LiveSupervisorNode(LockstepNode):
+    """Thin wrapper around :class:`raps_service.live_supervisor.LiveSupervisor`."""
+
+    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
+    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
+
+    def __init__(self, **node_kwargs: Any) -> None:
+        super().__init__(
+            "live_supervisor", sections=components.LIVE_SUPERVISOR_SECTIONS,
+            inputs=[signal_input("pack", "battery/pack", PackState, signals.PackState),
+                    signal_input("powertrain_state", "powertrain/state", PowertrainStateMsg, PowertrainState),
+                    signal_input("next_demand", "wheel/next", WheelDemandMsg, WheelDemand)],
+            outputs=[signal_output("raps/command", RapsCommandMsg, RapsCommand, pick=0),
+                     signal_output("power_flow", PowerFlow, signals.PowerFlow, pick=1),
+                     signal_output("mission/phase", MissionPhase, signals.MissionPhase, pick=2)],
+            **node_kwargs)
+        hold_task_command(self)
+
+    def make_component(self, params: Mapping[str, Any]) -> LiveSupervisor:
+        return components.live_supervisor(params)
+
+    def make_monitor(self, params: Mapping[str, Any]) -> LiveSupervisorMonitor:
+        return LiveSupervisorMonitor(self.dt_s)
+
+
+def main(args=None) -> int:
+    return lockstep_main(LiveSupervisorNode, args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
