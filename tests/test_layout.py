@@ -32,7 +32,9 @@ ALLOWED = {
     "raps_controller": {"raps_core", "raps_lockstep", "raps_msgs", "raps_plant", "raps_bms"},
     "raps_bag": {"raps_core"},
     "raps_analysis": {"raps_core", "raps_plant", "raps_bms", "raps_controller"},
-    "raps_fleet": {"raps_core", "raps_lockstep", "raps_msgs", "raps_plant", "raps_bms", "raps_controller"},
+    # raps_service: the task forecast of the seed-000 service vehicles (service_forecast.py).
+    "raps_fleet": {"raps_core", "raps_lockstep", "raps_msgs", "raps_plant", "raps_bms", "raps_controller",
+                   "raps_service"},
     "raps_service": {"raps_core", "raps_lockstep", "raps_msgs", "raps_plant", "raps_bms", "raps_analysis"},
     "raps_study": {"raps_core", "raps_plant", "raps_bms", "raps_controller", "raps_bag", "raps_analysis",
                    "raps_service", "raps_bringup"},

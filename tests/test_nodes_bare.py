@@ -1,6 +1,6 @@
 """Issue 23: every node executable runs bare, as ``ros2 run <package> <executable>`` starts it.
 
-With no argument at all each of the 8 lockstep node executables starts with its vehicle's parameters
+With no argument at all each of the 10 lockstep node executables starts with its vehicle's parameters
 (raps_lockstep.vehicle_defaults), logs under its own name, and waits for a clock; driven by an ordinary
 reliable ``/clock`` publisher, subscriptions with rclpy's default QoS (reliable, volatile, depth 10)
 hear its outputs and its status, and neither side warns of an incompatible QoS. ``--help`` prints the
@@ -27,16 +27,19 @@ EXECUTABLES = (
     ("raps_service", "cycle_vehicle_node", "cycle_vehicle", "wheel/demand"),
     ("raps_service", "powertrain_node", "powertrain", "powertrain/state"),
     ("raps_service", "service_supervisor_node", "service_supervisor", "raps/command"),
+    # live mode of the service vehicles (raps_core.graph.SERVICE_LIVE)
+    ("raps_service", "live_vehicle_node", "live_vehicle", "wheel/next"),
+    ("raps_service", "live_supervisor_node", "live_supervisor", None),   # raps/command: the day's too
 )
 UP_S = 5.0
-DEADLINE_S = 90.0   # start-up of 8 interpreters on a loaded machine; each wait ends at its event
+DEADLINE_S = 90.0   # start-up of 10 interpreters on a loaded machine; each wait ends at its event
 
 
 def _command(package: str, executable: str, *args: str) -> list[str]:
     return [str(ros_helpers.installed_executable(package, executable)), *args]
 
 
-def test_the_setup_entry_points_are_the_eight_nodes():
+def test_the_setup_entry_points_are_the_lockstep_nodes():
     from raps_core import graph
     assert sorted((n.package, n.executable, n.name) for n in graph.NODE.values()) == \
         sorted(e[:3] for e in EXECUTABLES)
@@ -63,7 +66,8 @@ def test_every_node_runs_bare_waits_for_a_clock_and_a_default_subscriber_hears_i
     from raps_core import graph
 
     env = ros_helpers.built_environment()
-    topic_types = {t.name: t.msg_type for g in graph.GRAPHS.values() for t in g.topics}
+    topic_types = {t.name: t.msg_type for g in (*graph.GRAPHS.values(), *graph.LIVE_GRAPHS.values())
+                   for t in g.topics}
     with contextlib.ExitStack() as stack:
         processes = [stack.enter_context(ros_helpers.started(_command(package, exe), env=env))
                      for package, exe, *_ in EXECUTABLES]
