@@ -3,8 +3,9 @@
 The same interface as :class:`raps_fleet.forecast.EnergyForecaster` (the task plan, the task manager and
 the VDA 5050 agent use nothing else), on the service vehicle's own models:
 
-- drive: the speed profile the live vehicle drives (:func:`raps_service.route_drive.profile_mps`, the
-  same steps, so the forecast time is the driven one); the engine drives the wheels, so the pack
+- drive: the speed profile the live vehicle drives (:func:`raps_service.route_drive.profile_mps` within
+  the engine's acceleration envelope, raps_service.traction_limit: the same steps, so the forecast time
+  is the driven one); the engine drives the wheels, so the pack
   delivers only the driving auxiliary load ``day.driving_aux_power_w`` for that time. What the
   generator returns (regeneration, engine charging by seed 000's rules) is not counted: the forecast
   errs towards refusing a task, as the APLA100-E's does.
@@ -28,9 +29,11 @@ import numpy as np
 from raps_bms.battery_pack import SECONDS_PER_HOUR, BatteryPack, BatteryParams
 from raps_bms.bms import BmsParams
 from raps_core.parameters import from_mapping
-from raps_service.config import SECTIONS as SERVICE_SECTIONS
+from raps_service.config import POWERTRAIN_SECTIONS, SECTIONS as SERVICE_SECTIONS, powertrain_from_sections
 from raps_service.ees import build_pack
 from raps_service.route_drive import LiveDriveParams, profile_mps
+from raps_service.traction_limit import AccelerationEnvelope
+from raps_service.vehicle_body import VehicleBody
 
 from raps_fleet import vda5050
 from raps_fleet.chargers import Charger
@@ -40,7 +43,7 @@ from raps_fleet.tasks import TaskParams
 # The parameter sections of a service vehicle's node parameter file the forecast reads.
 SECTIONS: dict[str, type] = {"vehicle": SERVICE_SECTIONS["vehicle"], "ees": SERVICE_SECTIONS["ees"], "bms": BmsParams,
                              "supervisor": SERVICE_SECTIONS["supervisor"], "day": SERVICE_SECTIONS["day"],
-                             "live_drive": LiveDriveParams}
+                             **POWERTRAIN_SECTIONS, "live_drive": LiveDriveParams}
 # The service configurations step at the UDDS's own 1 s (sim.step_s); the profile is forecast at it.
 STEP_S = 1.0
 
@@ -82,6 +85,7 @@ class ServiceVehicleModel:
     rules: Any                       # raps_service SupervisorParams (the node file's ``supervisor``)
     day: Any
     live_drive: LiveDriveParams = field(default_factory=LiveDriveParams)
+    powertrain_sections: Mapping[str, Any] | None = None    # POWERTRAIN_SECTIONS: the acceleration envelope
     step_s: float = STEP_S
     battery: BatteryParams = field(init=False)
     bms: BmsParams = field(init=False)
@@ -105,8 +109,9 @@ class ServiceVehicleModel:
         """From parameter objects (or raw mappings) by section name (:data:`SECTIONS`)."""
         built = {s: params[s] if isinstance(params[s], kind) else from_mapping(kind, params[s], prefix=s + ".")
                  for s, kind in SECTIONS.items() if s in params}
+        powertrain = {k: built[k] for k in POWERTRAIN_SECTIONS} if all(k in built for k in POWERTRAIN_SECTIONS) else None
         return cls(name, built["vehicle"], built["ees"], built["bms"], built["supervisor"], built["day"],
-                   built.get("live_drive", LiveDriveParams()))
+                   built.get("live_drive", LiveDriveParams()), powertrain)
 
     def factsheet(self, headers: vda5050.Headers, *, params: TaskParams, **limits: Any) -> dict[str, Any]:
         """Topic factsheet (§6.15) of this vehicle: the APLA100-E's with what this vehicle really has."""
@@ -198,6 +203,13 @@ class ServiceForecaster(EnergyForecaster):
         steps = 0.5 * (ocv[1:] + ocv[:-1]) * np.diff(soc) * model.battery.capacity_ah * SECONDS_PER_HOUR
         self._soc_grid = soc
         self._energy_grid = np.concatenate(([0.0], np.cumsum(steps)))
+        # The live vehicle's own acceleration envelope, so that a forecast drive takes the driven steps.
+        self.accel_limit = None
+        if model.powertrain_sections is not None:
+            body = VehicleBody(model.vehicle, ees_mass_kg=model.pack_mass_kg)
+            self.accel_limit = AccelerationEnvelope(body, powertrain_from_sections(model.powertrain_sections),
+                                                    accel_mps2=model.live_drive.accel_mps2,
+                                                    max_speed_mps=model.live_drive.max_speed_mps).limit_mps2
 
     def traction_power_w(self, speed_mps: float, accel_mps2: float, gradient_permille: float,
                          direction: int) -> float:
@@ -210,7 +222,7 @@ class ServiceForecaster(EnergyForecaster):
         distance = abs(to_m - from_m)
         if distance == 0.0:
             return Leg(duration_s=0.0, distance_m=0.0, energy_j=0.0)
-        speeds = profile_mps(distance, speed_mps, self.model.live_drive, self.model.step_s)
+        speeds = profile_mps(distance, speed_mps, self.model.live_drive, self.model.step_s, self.accel_limit)
         duration = (len(speeds) - 1) * self.model.step_s
         return Leg(duration_s=duration, distance_m=distance, energy_j=self.moving_load_w * duration)
 

@@ -19,6 +19,7 @@ from raps_service.live_vehicle import LiveVehicle
 from raps_service.powertrain import Powertrain
 from raps_service.route_drive import LiveDriveParams
 from raps_service.service_day import build_day
+from raps_service.traction_limit import AccelerationEnvelope
 from raps_service.supervisor import Supervisor
 from raps_service.vehicle_body import VehicleBody
 
@@ -54,15 +55,20 @@ def supervisor(params: Mapping[str, Any], dt_s: float) -> PhasedSupervisor:
 
 
 # Live mode (raps run --live --vehicle service_van): the drive cycle replaced by the task server's command.
-LIVE_VEHICLE_SECTIONS: dict[str, type] = {**_BODY_SECTIONS, "live_drive": LiveDriveParams}
+# The powertrain's sections too: the profile keeps within the engine's full load (traction_limit).
+LIVE_VEHICLE_SECTIONS: dict[str, type] = {**_BODY_SECTIONS, **POWERTRAIN_SECTIONS, "live_drive": LiveDriveParams}
 LIVE_SUPERVISOR_SECTIONS: dict[str, type] = {"supervisor": SECTIONS["supervisor"], "day": SECTIONS["day"],
                                              "ees": SECTIONS["ees"], "bms": BmsParams}
 
 
 def live_vehicle(params: Mapping[str, Any], dt_s: float) -> LiveVehicle:
-    """The live vehicle (LIVE_VEHICLE_SECTIONS): the body with M_EES of the pack, driven by commands."""
+    """The live vehicle (LIVE_VEHICLE_SECTIONS): the body with M_EES of the pack, driven by commands within
+    its engine's acceleration envelope."""
     body, _ = _body(params)
-    return LiveVehicle(body, params["live_drive"], dt_s)
+    drive = params["live_drive"]
+    envelope = AccelerationEnvelope(body, powertrain_from_sections(params), accel_mps2=drive.accel_mps2,
+                                    max_speed_mps=drive.max_speed_mps)
+    return LiveVehicle(body, drive, dt_s, envelope.limit_mps2)
 
 
 def live_supervisor(params: Mapping[str, Any]) -> LiveSupervisor:

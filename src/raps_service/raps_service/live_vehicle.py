@@ -22,7 +22,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from raps_core import signals
-from raps_service.route_drive import LiveDriveParams, next_speed_mps
+from raps_service.route_drive import AccelLimit, LiveDriveParams, next_speed_mps
 from raps_service.signals import WheelDemand
 from raps_service.vehicle_body import VehicleBody
 
@@ -45,12 +45,14 @@ class LiveVehicleState:
 class LiveVehicle:
     """The live service vehicle (see the module docstring)."""
 
-    def __init__(self, body: VehicleBody, params: LiveDriveParams, dt_s: float) -> None:
+    def __init__(self, body: VehicleBody, params: LiveDriveParams, dt_s: float,
+                 accel_limit: AccelLimit | None = None) -> None:
         if not dt_s > 0.0:
             raise ValueError(f"sim.step_s = {dt_s!r} must be > 0")
         self.body = body
         self.params = params
         self.dt_s = dt_s
+        self.accel_limit = accel_limit      # the engine's (raps_service.traction_limit)
 
     def initial_state(self) -> LiveVehicleState:
         return LiveVehicleState(position_m=self.params.initial_position_m)
@@ -83,7 +85,8 @@ class LiveVehicle:
         if speed_mps > 0.0 and ahead != direction:
             return brake, direction              # the target is behind: stop first, then turn round
         direction = ahead if speed_mps == 0.0 else direction
-        return next_speed_mps(speed_mps, abs(gap), min(task.speed_mps, p.max_speed_mps), p, dt), direction
+        return next_speed_mps(speed_mps, abs(gap), min(task.speed_mps, p.max_speed_mps), p, dt,
+                              self.accel_limit), direction
 
     def _outputs(self, state: LiveVehicleState) -> tuple[WheelDemand, WheelDemand, signals.Odometry]:
         dt = self.dt_s

@@ -9,7 +9,8 @@ interval covers 0.5·(v_k + v_k+1)·dt along the route.
 
 Each step takes the largest next speed u that
 
-- keeps to the commanded speed and to ``max_speed_mps``, and accelerates by at most ``accel_mps2``·dt,
+- keeps to the commanded speed and to ``max_speed_mps``, and accelerates by at most ``accel_mps2``·dt
+  and by what the engine gives at that speed (raps_service.traction_limit),
 - still lets the vehicle stop at the target: the distance left after the interval is at least the
   shortest stop from u braking at ``decel_mps2`` (:func:`stopping_distance_m`).
 
@@ -21,13 +22,14 @@ vehicle brakes at ``decel_mps2`` past it and comes back (:class:`raps_service.li
 
 The limits are the vehicle's own driving as seed 000 models it: the UDDS (data/udds.csv), the cycle
 the service vehicle's day is made of, accelerates and brakes at up to 1.475 m/s² and peaks at
-25.35 m/s; the backward-looking engine follows them (a demand beyond its full-load torque is flagged
-by the powertrain, PowertrainState.full_load_exceeded).
+25.35 m/s; at speed the van's engine gives less, and the profile keeps to that (a demand beyond the
+full-load torque would be flagged by the powertrain, PowertrainState.full_load_exceeded).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Callable
 
 from raps_core.parameters import param, validate
 
@@ -70,14 +72,22 @@ def stopping_distance_m(speed_mps: float, decel_mps2: float, dt_s: float) -> flo
     return dt_s * (0.5 * speed_mps + inner)
 
 
+AccelLimit = Callable[[float], float]
+
+
 def next_speed_mps(speed_mps: float, remaining_m: float, cruise_mps: float, params: LiveDriveParams,
-                   dt_s: float) -> float:
+                   dt_s: float, accel_limit: AccelLimit | None = None) -> float:
     """The speed at t_k+1 of a vehicle at ``speed_mps`` at t_k with ``remaining_m`` (>= 0) to go to its
-    stop, cruising at up to ``cruise_mps`` (see the module docstring)."""
+    stop, cruising at up to ``cruise_mps`` (see the module docstring). ``accel_limit(V)``: the most the
+    engine gives at the interval's mean speed V [m/s2] (raps_service.traction_limit), if less."""
     if remaining_m < 0.0:
         raise ValueError(f"remaining_m = {remaining_m!r} must be >= 0")
     v, b = max(speed_mps, 0.0), params.decel_mps2
-    cap = max(min(cruise_mps, params.max_speed_mps, v + params.accel_mps2 * dt_s), 0.0)
+    a = params.accel_mps2
+    if accel_limit is not None:
+        a = min(a, accel_limit(v))
+        a = min(a, accel_limit(v + 0.5 * a * dt_s))          # at the interval's mean speed
+    cap = max(min(cruise_mps, params.max_speed_mps, v + a * dt_s), 0.0)
 
     def fits(u: float) -> bool:
         return remaining_m - 0.5 * (v + u) * dt_s >= stopping_distance_m(u, b, dt_s) - 1e-9
@@ -100,7 +110,7 @@ def next_speed_mps(speed_mps: float, remaining_m: float, cruise_mps: float, para
 
 
 def profile_mps(distance_m: float, cruise_mps: float, params: LiveDriveParams, dt_s: float,
-                max_steps: int = 1_000_000) -> list[float]:
+                accel_limit: AccelLimit | None = None, max_steps: int = 1_000_000) -> list[float]:
     """The speeds v_0 = 0, v_1, ..., v_n = 0 of a drive from rest over ``distance_m`` (>= 0) to rest."""
     if not cruise_mps > 0.0:
         raise ValueError(f"cruise_mps = {cruise_mps!r} must be > 0")
@@ -110,7 +120,7 @@ def profile_mps(distance_m: float, cruise_mps: float, params: LiveDriveParams, d
         left = max(distance_m - covered, 0.0)
         if left <= ARRIVED_M and v == 0.0:
             return speeds
-        u = next_speed_mps(v, left, cruise_mps, params, dt_s)
+        u = next_speed_mps(v, left, cruise_mps, params, dt_s, accel_limit)
         if u == 0.0 and v == 0.0:
             return speeds                      # nothing left a step can cover
         covered += 0.5 * (v + u) * dt_s
