@@ -152,8 +152,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     overrides.add_arguments(parser)
     parser.add_argument('--vehicle', choices=sorted(graph.GRAPHS), default='apla100e',
                         help='vehicle configuration: the APLA100-E (seed 002) or a seed-000 service '
-                             'vehicle, whose day is its configuration\'s (no --mission) '
-                             '(default: %(default)s)')
+                             'vehicle, whose day is its configuration\'s (no --mission); with --live a '
+                             'service vehicle drives, works and charges as its tasks say '
+                             '(raps_bringup.graph.service_live) (default: %(default)s)')
     parser.add_argument('--config', metavar='FILE', default=None,
                         help='vehicle parameter file (default: raps_bringup/config/apla100e.yaml)')
     parser.add_argument('--domain-id', type=domain_id, default=None, metavar='N|auto',
