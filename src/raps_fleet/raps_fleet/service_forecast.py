@@ -29,7 +29,7 @@ import numpy as np
 from raps_bms.battery_pack import SECONDS_PER_HOUR, BatteryPack, BatteryParams
 from raps_bms.bms import BmsParams
 from raps_core.parameters import from_mapping
-from raps_service.config import POWERTRAIN_SECTIONS, SECTIONS as SERVICE_SECTIONS, powertrain_from_sections
+from raps_service.service_config import POWERTRAIN_SECTIONS, SECTIONS as SERVICE_SECTIONS, powertrain_from_sections
 from raps_service.ees import build_pack
 from raps_service.route_drive import LiveDriveParams, profile_mps
 from raps_service.traction_limit import AccelerationEnvelope

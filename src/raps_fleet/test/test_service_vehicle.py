@@ -8,10 +8,10 @@ import pytest
 from raps_core import signals
 from raps_core.parameters import from_mapping
 from raps_service import components, node_parameters
-from raps_service.config import load_config
+from raps_service.service_config import load_config
 
 from raps_fleet import vda5050
-from raps_fleet.config import default_fleet_file, load_fleet_setup, service_fleet_file
+from raps_fleet.fleet_config import default_fleet_file, load_fleet_setup, service_fleet_file
 from raps_fleet.interface import ManagedVehicle
 from raps_fleet.service_forecast import SECTIONS, ServiceForecaster, ServiceVehicleModel
 from raps_fleet.task_manager import TaskManager

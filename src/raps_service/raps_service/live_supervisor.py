@@ -1,10 +1,10 @@
 """The power-management controller of live mode: seed 000's rules on the commanded interval.
 
-The service day's supervisor (:class:`raps_service.supervisor.Supervisor`) takes each interval's facts
+The service day's supervisor (:class:`raps_service.service_supervisor.Supervisor`) takes each interval's facts
 (moving, braking, at a work site, the auxiliary load) from the day's schedule. In live mode the day is
 replaced by the task server's command (raps_msgs/TaskCommand) and the vehicle's committed interval
 (``wheel/next``, :class:`raps_service.live_vehicle.LiveVehicle`), and the same rules
-(:func:`raps_service.supervisor.decide_interval`) decide on them:
+(:func:`raps_service.service_supervisor.decide_interval`) decide on them:
 
 - moving (DRIVE, or braking to a stand): the driving auxiliary load ``day.driving_aux_power_w``;
   regeneration while braking above the threshold speed, engine charging by rules 1-3;
@@ -31,8 +31,8 @@ from dataclasses import dataclass
 from raps_core import signals
 from raps_core.signals import MissionPhase
 from raps_service.service_day import DayParams
-from raps_service.signals import PowertrainState, RapsCommand, WheelDemand
-from raps_service.supervisor import SupervisorParams, decide_interval
+from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_supervisor import SupervisorParams, decide_interval
 
 TaskCommand = signals.TaskCommand
 MODE_NAMES = {TaskCommand.MODE_IDLE: "idle", TaskCommand.MODE_DRIVE: "drive", TaskCommand.MODE_WORK: "work",

@@ -27,7 +27,7 @@ from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input
 from raps_service import components
 from raps_service.live_supervisor import LiveSupervisor
 from raps_service.live_vehicle_node import hold_task_command
-from raps_service.signals import PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
 
 
 class LiveSupervisorMonitor(diagnostics.Monitor):

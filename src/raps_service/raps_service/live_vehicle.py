@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 from raps_core import signals
 from raps_service.route_drive import AccelLimit, LiveDriveParams, next_speed_mps
-from raps_service.signals import WheelDemand
+from raps_service.service_signals import WheelDemand
 from raps_service.vehicle_body import VehicleBody
 
 MODE_DRIVE = signals.TaskCommand.MODE_DRIVE

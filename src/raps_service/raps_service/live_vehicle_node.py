@@ -29,7 +29,7 @@ from raps_lockstep import diagnostics, robot_model
 from raps_lockstep.node import LockstepNode, Output, main as lockstep_main, signal_output
 from raps_service import components
 from raps_service.live_vehicle import LiveVehicle
-from raps_service.signals import WheelDemand
+from raps_service.service_signals import WheelDemand
 
 TASK_COMMAND_TOPIC = "task/command"
 # As the task server publishes it (raps_fleet.task_server_node.COMMAND_QOS).

@@ -18,7 +18,7 @@ from __future__ import annotations
 import numpy as np
 
 from raps_service.powertrain import Powertrain
-from raps_service.signals import RapsCommand
+from raps_service.service_signals import RapsCommand
 from raps_service.vehicle_body import VehicleBody
 
 MARGIN = 0.95

@@ -11,12 +11,12 @@ import pytest
 from raps_core import signals
 from raps_core.parameters import from_mapping
 from raps_service import components, node_parameters
-from raps_service.config import load_config
+from raps_service.service_config import load_config
 from raps_service.live_supervisor import LiveSupervisor
 from raps_service.live_vehicle import LiveVehicle
 from raps_service.powertrain import balance_residual_w
 from raps_service.route_drive import LiveDriveParams, next_speed_mps, profile_mps, stopping_distance_m
-from raps_service.signals import PowertrainState
+from raps_service.service_signals import PowertrainState
 
 DT = 1.0
 P = LiveDriveParams()

@@ -44,13 +44,13 @@ ENTRY_KEYS = ("name", "config", "start_soc", "start_chainage_m", "set", "tasks")
 @dataclass(frozen=True)
 class ServiceVehicle:
     namespace: str
-    config: Any                          # raps_service.config.ServiceConfig, every override applied
+    config: Any                          # raps_service.service_config.ServiceConfig, every override applied
     live_drive: Mapping[str, Any]        # live_drive.* node parameters
     tasks: tuple[Any, ...]               # raps_fleet.tasks.Task, queued at start
 
 
 def _service_names() -> tuple[str, ...]:
-    from raps_service.config import VEHICLES
+    from raps_service.service_config import VEHICLES
     return VEHICLES
 
 
@@ -128,7 +128,7 @@ def _check_drive(values: Mapping[str, Any], where: str) -> dict[str, Any]:
 def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
     """The run's service vehicles, validated (nothing started, nothing written); ValueError naming the culprit."""
     from raps_fleet.task_list import tasks_from_list
-    from raps_service.config import load_config
+    from raps_service.service_config import load_config
     for option in args.given({"step_s": None, "gradient_permille": None}):
         raise ValueError(f"--{option.replace('_', '-')} does not apply to a service vehicle (its step is sim.step_s)")
     if args.composed is not None:
@@ -185,7 +185,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
 
 def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of the run; writes each vehicle's node parameter file and task list."""
-    from raps_fleet.config import default_fleet_file, service_fleet_file
+    from raps_fleet.fleet_config import default_fleet_file, service_fleet_file
     from raps_fleet.task_list import task_list_text
     from raps_service import node_parameters
     files: dict[str, Path] = {}
