@@ -21,8 +21,10 @@ Names are relative, so a namespace moves them with the vehicle (``/v2/task``, ``
 - with ``task_list`` (a YAML file, :mod:`raps_fleet.task_list`) set, those tasks are submitted in
   order when the first observation comes, as if sent through the action; their results are logged.
 
-Parameters: the vehicle configuration's sections the forecast needs (vehicle, track, drive, battery,
-bms, loads, supervisor) and the fleet sections track_map, chargers, tasks (``config/fleet.yaml``).
+Parameters: ``vehicle_kind`` (``apla100e``, or ``service_van``/``service_truck_pto``: the seed-000 service
+vehicles, forecast by :mod:`raps_fleet.service_forecast`), the vehicle configuration's sections that
+forecast needs (the APLA100-E's: vehicle, track, drive, battery, bms, loads, supervisor) and the fleet
+sections track_map, chargers, tasks (``config/fleet.yaml``).
 The task manager is shared by the action callbacks (threads of a :class:`raps_fleet.spinning.PoolExecutor`:
 each running goal holds a pool thread for its whole task), the observation callback and the bridge's
 timer; one lock serialises them.

@@ -144,3 +144,34 @@ def test_a_vda5050_order_drives_works_and_charges_the_live_vehicle(vehicle, vda_
     assert any(s["batteryState"]["charging"] for s in states) and max(s["velocity"]["vx"] for s in states) <= 15.0
     assert max(s["agvPosition"]["x"] for s in states) == pytest.approx(300.0, abs=0.01)
 
+
+
+def test_instant_charging_at_the_depot_and_an_order_to_charge_where_no_charger_is(vehicle, vda_validate):
+    name, params, forecaster = vehicle
+    rig = LiveRig(name, params, forecaster, soc=0.5)
+    header = {"headerId": 1, "timestamp": "2026-12-24T10:00:00.00Z", "version": "2.1.0", "manufacturer": "RAPS",
+              "serialNumber": name}
+    rig.agent.handle("instantActions", {**header, "actions": [
+        {"actionId": "i1", "actionType": "startCharging", "blockingType": "HARD",
+         "actionParameters": [{"key": "targetBatteryCharge", "value": 52.0}]}]})
+    for _ in range(5):
+        rig.step()
+        rig.agent.sync()
+    state = rig.agent.state_message()
+    vda_validate("state", state)
+    assert state["batteryState"]["charging"] and {a["actionId"]: a["actionStatus"] for a in state["actionStates"]} \
+        == {"i1": "FINISHED"}
+    # No charger 2 m from a node at 500 m: the order is refused with an orderError saying so.
+    pose = rig.agent.track.pose_at(500.0)
+    charge = {"actionId": "c", "actionType": "startCharging", "blockingType": "HARD", "actionParameters": []}
+    nodes = [{"nodeId": "a", "sequenceId": 0, "released": True, "actions": [],
+              "nodePosition": {"x": 0.0, "y": 0.0, "mapId": rig.agent.track.map_id}},
+             {"nodeId": "b", "sequenceId": 2, "released": True, "actions": [charge],
+              "nodePosition": {"x": pose.x_m, "y": pose.y_m, "mapId": rig.agent.track.map_id}}]
+    rig.agent.handle("order", {**header, "headerId": 2, "orderId": "far", "orderUpdateId": 0, "nodes": nodes,
+                               "edges": [{"edgeId": "ab", "sequenceId": 1, "released": True, "startNodeId": "a",
+                                          "endNodeId": "b", "actions": []}]})
+    state = rig.agent.state_message()
+    vda_validate("state", state)
+    errors = [e for e in state["errors"] if e["errorType"] == "orderError"]
+    assert errors and "charger" in errors[0]["errorDescription"]
