@@ -187,7 +187,7 @@ def main(namespace: argparse.Namespace) -> int:
             return int(service_live.main(args))
         # Vehicles that may differ, kept up for a fleet stack (raps_bringup.graph.live).
         if args.engine != 'graph' or args.vehicle != 'apla100e':
-            raise CommandError('--live and --fleet of the APLA100-E run its node graph: leave out --engine '
+            raise CommandError('--live and --fleet run the APLA100-E node graph: leave out --engine '
                                'inprocess (a fleet file names each vehicle\'s configuration)')
         from raps_bringup.graph import live
         return int(live.main(args))
