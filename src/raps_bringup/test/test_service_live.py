@@ -51,3 +51,24 @@ def test_a_bad_fleet_entry_names_the_vehicle(tmp_path):
     path = fleet(tmp_path, "vehicles:\n  - {name: van, config: service_van, mission: x}\n")
     with pytest.raises(ValueError, match="vehicle van: unknown key.*mission"):
         service_live.vehicles_of(RunOptions(live=True, fleet=path))
+
+
+def test_the_graph_config_gives_each_vehicle_its_files_task_server_and_robot_model(tmp_path):
+    from raps_core import graph
+    path = fleet(tmp_path, "vehicles:\n"
+                           "  - name: van\n    config: service_van\n"
+                           "    tasks: [{task_id: t, steps: [{kind: drive, target_chainage_m: 50.0}]}]\n"
+                           "  - {name: truck, config: service_truck_pto, start_chainage_m: 10.0}\n")
+    args = RunOptions(live=True, fleet=path, rate=5.0, vda5050="mqtt://127.0.0.1:1883")
+    cfg = service_live.config_for(args, service_live.vehicles_of(args), tmp_path / "out")
+    assert cfg.nodes == graph.SERVICE_LIVE.nodes and cfg.topics == graph.SERVICE_LIVE.topics
+    assert cfg.live and cfg.realtime and not cfg.best_effort and cfg.rate == 5.0 and cfg.namespaces == ("/van", "/truck")
+    van, truck = cfg.side_nodes
+    assert van.parameters["vehicle_kind"] == "service_van" and truck.parameters["vehicle_kind"] == "service_truck_pto"
+    assert van.parameters["vda5050.serial_number"] == "van" and "task_list" in van.parameters
+    assert "t" in (tmp_path / "out" / "vehicles" / "van" / "tasks.yaml").read_text()
+    assert [p.name for p in van.params_files] == ["parameters.yaml", "fleet.yaml", "service_fleet.yaml"]
+    assert cfg.vehicle_overrides["/truck"]["live_vehicle"] == {"robot_model": "service_truck_pto",
+                                                               "live_drive.initial_position_m": 10.0}
+    assert truck.parameters["live_drive.initial_position_m"] == 10.0
+    assert cfg.vehicle_params_files["/van"].is_file()
