@@ -8,7 +8,9 @@ deceleration if it moves. The body turns V_Des and A_Des into the wheel demand (
 the backward-looking powertrain follows it exactly, so the position is the integral of the profile.
 
 The route is driven either way: a road vehicle turns round to go back (the turn itself is not
-modelled); the wheels see the speed along the road, the odometry a signed speed and the chainage.
+modelled); the wheels see the speed along the road. What the vehicle reports is in the route's frame,
+as the APLA100-E's is in its track's: the odometry's pose x is the chainage, its twist x the speed along
+increasing chainage (negative going back), and the heading stays the route's (not flipped by the turn).
 
 One interval ahead: the supervisor decides for interval k at t_k from what it knows at t_k-1 (every
 step input of the graph is one step old), so at t_k this vehicle outputs the demand of interval k,
