@@ -1,4 +1,4 @@
-"""Issue 23: during ``raps run`` flat out, a subscription with rclpy's default QoS (reliable, volatile,
+"""During ``raps run`` flat out, a subscription with rclpy's default QoS (reliable, volatile,
 depth 10) started before the run receives every step of the outputs a ROS user looks at."""
 from __future__ import annotations
 

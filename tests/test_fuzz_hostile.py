@@ -1,4 +1,4 @@
-"""Issue 21: hostile input never costs memory, time or a result. The cases, as a hostile user tried them
+"""Hostile input never costs memory, time or a result. The cases, as a hostile user tried them
 (each re-run here through the installed CLI, in its own process, with its CPU time and peak memory
 measured: a refusal is one line with exit 2, a bomb ends within 10 s and 600 MB, never a traceback):
 

@@ -110,7 +110,7 @@ def test_graph_bag_decodes_with_mcap_ros2(graph_run):
     with open(mcap_file, "rb") as f:
         reader = make_reader(f, decoder_factories=[DecoderFactory()])
         assert reader.get_header().profile == "ros2"
-        # rosbag2's MCAP default: zstd chunks (issue 23)
+        # rosbag2's MCAP default: zstd chunks
         assert {c.compression for c in reader.get_summary().chunk_indexes} == {"zstd"}
         for _, channel, message, decoded in reader.iter_decoded_messages():
             assert decoded is not None

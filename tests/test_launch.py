@@ -1,4 +1,4 @@
-"""Issue 23: the launch files start the processes ``raps run`` starts, with the same parameters.
+"""The launch files start the processes ``raps run`` starts, with the same parameters.
 
 ``launch`` is not installable here, so each installed ``raps_bringup/launch/<vehicle>.launch.py`` is
 imported without it (only its ``generate_launch_description`` needs it) and its process list compared with

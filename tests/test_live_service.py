@@ -1,4 +1,4 @@
-"""Live mode of the seed-000 service vehicles (issue 23 item 5): commanded as the APLA100-E is.
+"""Live mode of the seed-000 service vehicles: commanded as the APLA100-E is.
 
 ``raps run --live --fleet F --rate R --vda5050 mqtt://...`` with a fleet file of the service van and the
 service truck, on the raps_fleet tests' mosquitto: the real node graph of each (live vehicle, powertrain,

@@ -1,4 +1,4 @@
-"""Issue 23: every node executable runs bare, as ``ros2 run <package> <executable>`` starts it.
+"""Every node executable runs bare, as ``ros2 run <package> <executable>`` starts it.
 
 With no argument at all each of the 10 lockstep node executables starts with its vehicle's parameters
 (raps_lockstep.vehicle_defaults), logs under its own name, and waits for a clock; driven by an ordinary

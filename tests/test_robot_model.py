@@ -1,4 +1,4 @@
-"""Issue 23: TF and a robot model. Each vehicle's URDF (raps_description) from its dimensions, the standard
+"""TF and a robot model. Each vehicle's URDF (raps_description) from its dimensions, the standard
 tf2_msgs/msg/TFMessage (same type hash as ROS's), and in the bags of ``raps run`` and ``raps run --vehicle
 service_van``: /tf (odom -> base_link at the odometry's pose), /tf_static and robot_description under their
 standard types, read by rosbags and mcap_ros2; the van's bag holds its nav_msgs/Odometry."""

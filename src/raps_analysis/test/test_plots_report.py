@@ -79,7 +79,7 @@ def test_plots_name_a_missing_signal(tmp_path, synthetic_run):
 
 
 def test_the_energy_flows_end_at_the_kpis_of_the_audit(run):
-    """Issue 23: the cumulative energy plot's flows are the KPIs' (kpi.py), sample for sample summed."""
+    """The cumulative energy plot's flows are the KPIs' (kpi.py), sample for sample summed."""
     from raps_analysis import kpi
     series, _, _ = run
     k = kpi.compute(series, analysis.step_s(series["time_s"]))
@@ -93,7 +93,7 @@ def test_the_energy_flows_end_at_the_kpis_of_the_audit(run):
 
 
 def test_the_efficiency_plot_marks_the_kpis_two_peaks(run):
-    """Issue 23: the plot's transient and steady-speed peaks are the KPIs' (plot and headline agree)."""
+    """The plot's transient and steady-speed peaks are the KPIs' (plot and headline agree)."""
     from raps_analysis import kpi
     series, _, _ = run
     k = kpi.compute(series, analysis.step_s(series["time_s"]))

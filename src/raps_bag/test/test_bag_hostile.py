@@ -1,4 +1,4 @@
-"""Issue 11, items 9 and 10: hostile and broken bags are refused with a named problem — never a file
+"""Hostile and broken bags are refused with a named problem — never a file
 outside the bag read, never a length taken from a payload before it is checked against the bytes."""
 from __future__ import annotations
 
@@ -141,8 +141,8 @@ def test_a_bag_that_is_a_file_or_holds_a_fifo(tmp_path, bag):
 
 
 def write_zstd_bomb(bag_dir, chunks=12, message_bytes=200 * 1024 * 1024):
-    """A bag of ``chunks`` zstd chunks, each one message of ``message_bytes`` zeros (issue 21 case 4:
-    78 KB on disk asking for 2.4 GB): compressed once, the same chunk written again and again."""
+    """A bag of ``chunks`` zstd chunks, each one message of ``message_bytes`` zeros
+    (78 KB on disk asking for 2.4 GB): compressed once, the same chunk written again and again."""
     import zstandard
     from mcap.data_stream import RecordBuilder
     from mcap.records import Channel, Chunk, DataEnd, Footer, Header, Message, Schema

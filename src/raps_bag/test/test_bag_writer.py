@@ -209,7 +209,7 @@ def test_dump_yaml_matches_yaml_cpp_block_style():
 
 @pytest.mark.parametrize("compression", ["none", "lz4", "zstd"])
 def test_every_chunk_compression_reads_back_in_rosbags_and_mcap_ros2(tmp_path, make_raps_bag, compression):
-    """Issue 23: the MCAP chunks compressed as rosbag2's MCAP storage does (zstd by default, lz4, none);
+    """The MCAP chunks compressed as rosbag2's MCAP storage does (zstd by default, lz4, none);
     metadata.yaml's rosbag2 compression fields stay empty (the compression is the storage's own)."""
     from mcap.reader import make_reader
     from mcap_ros2.decoder import DecoderFactory

@@ -1,4 +1,4 @@
-"""Issue 23: raps run's progress line, on a terminal only."""
+"""raps run's progress line, on a terminal only."""
 from __future__ import annotations
 
 

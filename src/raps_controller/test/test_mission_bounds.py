@@ -1,4 +1,4 @@
-"""Issue 21: a mission means what it says and is bounded before it is built — a traction target behind
+"""A mission means what it says and is bounded before it is built — a traction target behind
 the vehicle is driven to in reverse (closed loop with the real drive and vehicle), phases and track
 segments are counted before expansion, a timed phase shorter than the step is refused."""
 import math

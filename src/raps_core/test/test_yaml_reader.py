@@ -1,4 +1,4 @@
-"""The one YAML reader (issue 21 item 1): bounded before anything is built, one reading of numbers."""
+"""The one YAML reader: bounded before anything is built, one reading of numbers."""
 from __future__ import annotations
 
 import os

@@ -1,4 +1,4 @@
-"""Each hostile message of issue 22 answered with a VDA 5050 error while the vehicle keeps running.
+"""Each hostile message answered with a VDA 5050 error while the vehicle keeps running.
 
 The payloads go in as bytes (as the broker hands them over) through ``Vda5050Agent.receive``; after
 each one the state validates against the official schema, names the error, and a good order is still

@@ -76,7 +76,7 @@ def test_a_wrong_section_parameter_names_itself(make_node, overrides, message):
 @pytest.mark.parametrize("value, message", [
     (0.0, "sim.step_s = 0.0 is outside the allowed range [0.001, 0.25] (simulation step [s])"),
     (True, "sim.step_s = True is outside the allowed range [0.001, 0.25]"),
-    (1.0, "sim.step_s = 1.0 is outside the allowed range [0.001, 0.25]"),      # issue 11: unstable loop
+    (1.0, "sim.step_s = 1.0 is outside the allowed range [0.001, 0.25]"),      # the loop is unstable
     (60.0, "sim.step_s = 60.0 is outside the allowed range [0.001, 0.25]"),
 ])
 def test_the_step_must_be_in_range(make_node, value, message):

@@ -1,4 +1,4 @@
-"""The saving by cause (raps_service.saving_causes) and regeneration that never costs fuel (issue 25)."""
+"""The saving by cause (raps_service.saving_causes) and regeneration that never costs fuel."""
 from __future__ import annotations
 
 import pytest

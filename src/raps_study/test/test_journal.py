@@ -1,4 +1,4 @@
-"""Issue 21 cases 7, 8, 10 and SIGTERM: a study folder damaged or cut short is named, repaired or rebuilt,
+"""A study folder damaged or cut short is named, repaired or rebuilt,
 never a traceback; a scheduler that is not one is said at once."""
 from __future__ import annotations
 
