@@ -24,8 +24,12 @@ walk the estimate along the plateau while its σ shrank. LiFePO4's flat OCV (~6-
 between 95 % and 80 %, 17 V from 90 % to 20 %) makes the voltage a weak SOC sensor mid-range, weaker
 still with an unknown offset d: the filter then mostly counts coulombs and says so in its σ.
 Consistency (src/raps_bms/test/test_soc_estimator.py): over 20 real packs drawn from the σs the BMS
-states, its NEES stays in the 95 % χ² band. Known limit: near the knee of the curve (SOC above ~97 %)
-an estimate that strays there is pinned by the steep slope and claims more certainty than it has.
+states, its NEES stays in the 95 % χ² band. Near the knee (SOC above ~97 %) the voltage is far from
+linear over the estimate's spread and a linearised update, once the estimate strays there, takes the
+steep slope for certainty (σ 6 % -> 0.4 % at 4.6 % off); there the update runs on a SOC grid
+(:mod:`raps_bms.soc_grid`). Known limit: started at 0.94-0.98 the run-averaged NEES is still ~2-3
+(time-mean NEES of 20 drawn packs; 15-45 before the grid), σ about 1.6 times too small: the Gaussian
+summary of a posterior bounded by the knee above and flat below it.
 
 Initial estimate (as a BMS does at wake-up): the rest voltage, averaged over ``rest_samples``
 readings, read through the model's OCV curve: the mean and covariance of (SOC, d) given that reading
@@ -42,6 +46,7 @@ import math
 from dataclasses import dataclass
 
 from raps_bms.battery_pack import BatteryPack
+from raps_bms.soc_grid import grid_update
 
 SOC_PROBE = 1e-4
 # The wake-up estimate weighs SOCs on a grid of OCV_GRID_POINTS over [OCV_SOC_MIN, 1] (eq. 9 diverges
@@ -55,6 +60,10 @@ MAX_INITIAL_SOC_STD = 0.5
 _SIGMA_POINT = math.sqrt(3.0)
 _W1 = 1.0 / 6.0
 _W0 = 2.0 / 3.0
+# Where the sigma points' curvature spread of h exceeds this share of the measurement variance, the
+# Gaussian update's linearisation no longer holds over the estimate's spread: update on a SOC grid
+# (raps_bms.soc_grid).
+NONLINEAR_SHARE = 0.05
 
 
 # The covariance is kept as its upper triangle, row by row: index of (i, j), i <= j, in [SOC, b, d, ΔR, κ].
@@ -337,6 +346,8 @@ class SocEstimator:
             e_hi = h_hi - h_mean - h_s * (s_hi - x_s)
             e_lo = h_lo - h_mean - h_s * (s_lo - x_s)
             r_meas += _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo)
+        if r_meas - self._r_meas > NONLINEAR_SHARE * self._r_meas:
+            return self._update_on_grid(state, current_measured_a, voltage_measured_v)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
         # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S.
         u = [0.0] * N_STATES
@@ -362,4 +373,27 @@ class SocEstimator:
             soc=new_soc, bias_a=new_bias, ocv_offset_v=offset + u[2] * innovation,
             resistance_error_ohm=r_err + u[3] * innovation, polarisation_error=kappa + u[4] * innovation,
             covariance=tuple(cov), filtered_measured_a=filtered_measured, bias_weight=weight,
+            coulomb_soc=state.coulomb_soc)
+
+    def _update_on_grid(self, state: EstimatorState, current_measured_a: float,
+                        voltage_measured_v: float) -> EstimatorState:
+        """:meth:`update` where h is strongly curved over the estimate's spread (raps_bms.soc_grid)."""
+        bias, kappa = state.bias_a, state.polarisation_error
+        filtered, weight = state.filtered_measured_a, state.bias_weight
+        r = self._params.internal_resistance_ohm
+
+        def point(soc: float) -> tuple[float, float, float, float]:
+            if self._analytic_model:
+                h, h_s, h_b, pol = self._analytic(soc, bias, current_measured_a, filtered, weight)
+                return h - kappa * pol, h_s, h_b + kappa * (h_b - r), pol
+            h, h_s, h_b = self._measurement_difference(soc, bias, current_measured_a, filtered, weight)
+            return h, h_s, h_b, 0.0
+
+        soc, y, cov = grid_update(point, self.pack.ocv_v, min(max(state.soc, 0.0), 1.0), list(state.covariance),
+                                  _IDX,
+                                  [bias, state.ocv_offset_v, state.resistance_error_ohm, kappa],
+                                  current_measured_a - bias, voltage_measured_v, self._r_meas)
+        return EstimatorState(
+            soc=min(max(soc, 0.0), 1.0), bias_a=y[0], ocv_offset_v=y[1], resistance_error_ohm=y[2],
+            polarisation_error=y[3], covariance=tuple(cov), filtered_measured_a=filtered, bias_weight=weight,
             coulomb_soc=state.coulomb_soc)
