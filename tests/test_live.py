@@ -222,9 +222,10 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
     # v2: cancelled under way; v3: charged.
     assert r2.outcome == Task.Result.OUTCOME_CANCELLED and 0.0 < r2.distance_m < 400.0
     assert r3.outcome == Task.Result.OUTCOME_COMPLETED, r3.reason
-    # The charge ends on the BMS estimate, which still jumps when charging starts near a full pack
-    # (the estimator's knee, an open defect): one run charged 0.083 kWh where 0.5 points of the pack are 0.35.
-    assert r3.energy_charged_kwh > 0.02 and r3.soc_end >= soc3 + CHARGE_SOC - 1e-9 and r3.distance_m < 0.5
+    # The charge ends on the published SOC, which takes the estimator's corrections at <= 0.5 % a minute
+    # (raps_bms.bms, "Published SOC"): in process, over 20 noise seeds, the charge took 0.18 kWh at least
+    # (median 0.28) of the 0.35 nominal; 0.08 (median 0.16) published as estimated, 0.083 in one run here.
+    assert r3.energy_charged_kwh > 0.1 and r3.soc_end >= soc3 + CHARGE_SOC - 1e-9 and r3.distance_m < 0.5
     assert any(f.phase == Task.Feedback.PHASE_CHARGING for f in fb3)
     assert final["lastNodeId"] == "n1" and not final["driving"]
 

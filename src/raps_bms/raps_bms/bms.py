@@ -16,6 +16,15 @@ pack, the datasheet with ``battery.capacity_deviation``, ``resistance_deviation`
 applied (:func:`raps_bms.battery_pack.true_pack_params`), which the BMS does not know. Its estimate
 starts from the rest voltage, as a BMS does at wake-up (:meth:`SocEstimator.initial_state_from_rest`).
 
+Published SOC: the estimator corrects its coulomb count with every voltage reading, and when the
+current steps (a charge starting) it may learn a few per cent at once: the step shows the series
+resistance and the sensor offset, and near full the charge's polarisation K Q/(it + 0.1 Q) i* depends
+steeply on SOC (at 87 % the estimate's σ falls from 6 % to 2 % in the first minute of a 20 kW charge).
+A BMS shows that as a level that jumps, and a charge to a level within the correction ends at once.
+With ``bms.soc_correction_rate_per_min`` > 0 the published SOC follows the coulomb count at once and
+the corrections beyond it at most at that rate; its σ is the estimate's with the correction not yet
+taken added in quadrature, so it still covers its error. 0 publishes the estimate as it is.
+
 Pack contactor: from ``bms.contactor_open_time_s`` on (negative: never) the pack is cut off the bus: it
 delivers and accepts nothing (limits 0, so the supervisor withholds traction), every surplus is rejected
 to the chopper and every demand is unserved; the DC link then stands at ``charge_voltage_limit_v``, the
@@ -81,6 +90,9 @@ class BmsParams:
     ekf_voltage_model_std_v: float = param(0.2, lo=0.0, doc="EKF residual voltage model error std [V]")
     contactor_open_time_s: float = param(-1.0, lo=-1.0,
                                          doc="time at which the pack contactor opens [s]; negative: never")
+    soc_correction_rate_per_min: float = param(
+        0.0, lo=0.0, hi=60.0, doc="largest rate at which the published SOC takes the estimator's corrections "
+                                  "beyond coulomb counting [1/min]; 0: the estimate as it is")
 
     def __post_init__(self) -> None:
         validate(self, prefix="bms.")
@@ -108,12 +120,14 @@ class BmsState:
     loss_energy_j: float = 0.0
     time_s: float = 0.0
     estimator_clock_s: float = 0.0       # time since the estimator's last voltage correction
+    published_soc: float = 0.0           # the SOC the BMS publishes (module docstring, "Published SOC")
 
     # Written out (not generated) so that mypyc compiles it: see signals.py.
     def __init__(self, pack: PackModelState, estimator: EstimatorState, step_index: int, peak_budget_s: float,
                  charge_power_limit_w: float, discharge_power_limit_w: float, energy_out_j: float = 0.0,
                  energy_in_j: float = 0.0, source_energy_out_j: float = 0.0,
-                 loss_energy_j: float = 0.0, time_s: float = 0.0, estimator_clock_s: float = 0.0) -> None:
+                 loss_energy_j: float = 0.0, time_s: float = 0.0, estimator_clock_s: float = 0.0,
+                 published_soc: float = 0.0) -> None:
         self.pack = pack
         self.estimator = estimator
         self.step_index = step_index
@@ -126,6 +140,7 @@ class BmsState:
         self.loss_energy_j = loss_energy_j
         self.time_s = time_s
         self.estimator_clock_s = estimator_clock_s
+        self.published_soc = published_soc
 
 
 class Bms:
@@ -159,6 +174,7 @@ class Bms:
         self._charge_voltage_v = min(bms.charge_voltage_limit_v, battery.max_voltage_v)
         self._capacity_c = self.battery_params.capacity_c
         self._noise_block: tuple[int, list[float], list[float]] = (-1, [], [])
+        self._correction_rate_per_s = bms.soc_correction_rate_per_min / 60.0
 
     # -- state and output -------------------------------------------------------------------------
     def initial_state(self) -> BmsState:
@@ -168,7 +184,8 @@ class Bms:
         peak = self.battery_params.peak_duration_s
         charge, discharge = self.power_limits_w(pack, peak, self.params.limit_horizon_s)
         return BmsState(pack=pack, estimator=estimator, step_index=0, peak_budget_s=peak,
-                        charge_power_limit_w=charge, discharge_power_limit_w=discharge)
+                        charge_power_limit_w=charge, discharge_power_limit_w=discharge,
+                        published_soc=estimator.soc)
 
     def initial_output(self, state: BmsState) -> signals.PackState:
         voltage = self.pack.terminal_voltage_v(self.pack.soc(state.pack), 0.0, state.pack.filtered_current_a)
@@ -213,10 +230,16 @@ class Bms:
         # the filter does not carry are correlated from one 0.1 s sample to the next, and a correction
         # every sample would count them as that many independent readings.
         estimator = self.estimator.predict(state.estimator, current_m, dt_s)
+        published = self._published_soc(state, estimator.soc - state.estimator.soc)
         clock = state.estimator_clock_s + dt_s
         if clock >= self._estimator_period_s:
             estimator = self.estimator.update(estimator, current_m, voltage_m)
             clock = 0.0
+        if self._correction_rate_per_s > 0.0:
+            step = self._correction_rate_per_s * dt_s
+            published = min(max(estimator.soc, published - step), published + step)
+        else:
+            published = estimator.soc
         peak_budget = self._peak_budget_s(state.peak_budget_s, current, dt_s)
         charge_limit, discharge_limit = self.power_limits_w(pack, peak_budget, dt_s)
         power = terminal * current
@@ -226,7 +249,8 @@ class Bms:
             energy_out_j=state.energy_out_j + max(power, 0.0) * dt_s,
             energy_in_j=state.energy_in_j + max(-power, 0.0) * dt_s,
             source_energy_out_j=state.source_energy_out_j + source * current * dt_s,
-            loss_energy_j=state.loss_energy_j + loss * dt_s, time_s=time_s, estimator_clock_s=clock)
+            loss_energy_j=state.loss_energy_j + loss * dt_s, time_s=time_s, estimator_clock_s=clock,
+            published_soc=published)
         return new_state, self._output(new_state, voltage=terminal, ocv=source, current=current, demand=demand,
                                        rejected=rejected, unserved=unserved, loss=loss, current_m=current_m,
                                        voltage_m=voltage_m)
@@ -245,10 +269,16 @@ class Bms:
             pack=pack, estimator=state.estimator, step_index=step_index, peak_budget_s=peak_budget,
             charge_power_limit_w=0.0, discharge_power_limit_w=0.0, energy_out_j=state.energy_out_j,
             energy_in_j=state.energy_in_j, source_energy_out_j=state.source_energy_out_j,
-            loss_energy_j=state.loss_energy_j, time_s=time_s)
+            loss_energy_j=state.loss_energy_j, time_s=time_s, published_soc=state.published_soc)
         return new_state, self._output(new_state, voltage=bus_v, ocv=source, current=0.0, demand=demand,
                                        rejected=max(-demand, 0.0), unserved=max(demand, 0.0), loss=0.0,
                                        current_m=current_m, voltage_m=voltage_m)
+
+    @staticmethod
+    def _published_soc(state: BmsState, counted: float) -> float:
+        """The published SOC moved by the step's coulomb count (the prediction's change), in [0, 1]."""
+        published = state.published_soc + counted
+        return 0.0 if published < 0.0 else (1.0 if published > 1.0 else published)
 
     # -- limits -----------------------------------------------------------------------------------
     def current_limit_a(self, peak_budget_s: float, horizon_s: float) -> float:
@@ -337,12 +367,16 @@ class Bms:
                 voltage_m: float) -> signals.PackState:
         soc = self.pack.soc(state.pack)
         est = state.estimator
+        published = state.published_soc
+        lag = published - est.soc
+        # The published SOC's σ: the estimate's and the correction not yet taken.
+        std = est.soc_std if lag == 0.0 else (est.covariance[0] + lag * lag) ** 0.5
         # Positional, in the field order of PackState: compiled, a keyword call into another package's
         # class costs ~1.3 us (mypyc matches 18 keywords at run time), a positional one 0.15 us.
         return signals.PackState(
             voltage, ocv, current, voltage * current,                      # voltage_v .. power_w
             demand, rejected, unserved,                                    # bus_demand_w .. unserved_power_w
-            soc, est.soc, est.soc - soc, est.soc_std,                      # soc .. soc_estimate_std
+            soc, published, published - soc, std,                          # soc .. soc_estimate_std
             current_m, voltage_m,                                          # current_measured_a, voltage_measured_v
             state.charge_power_limit_w, state.discharge_power_limit_w,     # charge/discharge_power_limit_w
             loss, state.energy_out_j, state.energy_in_j)                   # loss_w, energy_out_j, energy_in_j

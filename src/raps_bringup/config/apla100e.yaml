@@ -214,6 +214,9 @@
       # assumption: what the five states leave of the model error (the plant and the model share eq. 9/10)
       ekf_voltage_model_std_v: 0.2
       contactor_open_time_s: -1.0     # the pack contactor stays closed (a scenario opens it)
+      # assumption: the published SOC takes the estimator's corrections beyond coulomb counting at <= 0.5 %
+      # a minute (BMS practice: the level a user sees moves with the charge; raps_bms.bms, "Published SOC")
+      soc_correction_rate_per_min: 0.005
     # --- loads (owner: controller) ---
     loads:
       # calibrated once to seed 002 Fig. 12 (40-min cycle at 0 permille consumes ~3 kWh), dt 0.1 s,
