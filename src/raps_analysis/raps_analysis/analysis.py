@@ -12,12 +12,12 @@ from typing import Any, Mapping
 
 import numpy as np
 
-from raps_analysis import kpi, metrics
+from raps_analysis import fig14, kpi, metrics
+from raps_analysis.fig14 import efficiency_vs_speed
 from raps_analysis.cycle_life import LIFEPO4_CYCLE_LIFE, CycleLife, depth_of_discharge, five_year_verdict
 from raps_analysis.duty_day import CALENDAR_AGEING_NOTE, DutyDay
 from raps_analysis.run_kpis import run_kpis
 
-SPEED_BIN_MPS = 0.25       # efficiency-vs-speed bins: 0.9 km/h, ten bins up to 9 km/h
 # Seed 002 §4.2: the pack is kept above 20 % SOC (80 % DOD), the limit the 5-year check uses.
 DEFAULT_DOD_LIMIT = 0.8
 
@@ -47,29 +47,6 @@ def step_s(time_s: np.ndarray) -> float:
     if time_s.size < 2:
         raise SeriesError(f"series has {time_s.size} sample(s); at least 2 are needed")
     return float(np.median(np.diff(time_s)))
-
-
-def efficiency_vs_speed(speed_mps: np.ndarray, wheel_power_w: np.ndarray, dc_power_w: np.ndarray,
-                        motoring: np.ndarray, bin_mps: float = SPEED_BIN_MPS) -> dict[str, list[float]]:
-    """Propulsion efficiency (wheel power / DC power, motoring) per speed bin, energy-weighted.
-
-    Seed 002 eq. 26 prints η = P_electrical / P_mechanical, which exceeds 1 when motoring; the
-    efficiency it reports (86.7 %) is the inverse, mechanical over electrical, used here.
-    """
-    use = motoring & (dc_power_w > 0.0) & (wheel_power_w > 0.0) & np.isfinite(speed_mps)
-    top = float(np.nanmax(speed_mps[use], initial=0.0))
-    # One edge beyond the fastest sample, so a speed on an edge (cruise at exactly 2.5 m/s) is binned.
-    edges = bin_mps * np.arange(0, np.floor(top / bin_mps) + 2)
-    centres, eff, samples = [], [], []
-    index = np.digitize(speed_mps[use], edges) - 1
-    wheel, dc = wheel_power_w[use], dc_power_w[use]
-    for b in range(edges.size - 1):
-        sel = index == b
-        if np.any(sel):
-            centres.append(float(0.5 * (edges[b] + edges[b + 1])))
-            eff.append(float(wheel[sel].sum() / dc[sel].sum()))
-            samples.append(int(sel.sum()))
-    return {"speed_mps": centres, "efficiency": eff, "samples": samples}
 
 
 def traces(series: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
@@ -143,6 +120,7 @@ def analyze(series: Mapping[str, np.ndarray], reference: Mapping[str, np.ndarray
     curve = efficiency_vs_speed(p["speed_mps"], efficiency * p["dc_power_w"], p["dc_power_w"], p["motoring"])
     out["efficiency_vs_speed"] = curve
     out["efficiency_peak"] = max(curve["efficiency"], default=float("nan"))
+    out["fig14"] = fig14.compare(series)
 
     run_traces = traces(series)
     out["cumulative_energy_kwh_end"] = float(run_traces["energy_kwh"][-1])

@@ -18,7 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402  (the backend must be chosen before pyplot loads)
 import numpy as np  # noqa: E402
 
-from raps_analysis import kpi  # noqa: E402
+from raps_analysis import fig14, kpi  # noqa: E402
 from raps_analysis.analysis import REQUIRED, SeriesError, traces  # noqa: E402
 
 # Above this many samples a trace is thinned for drawing only (a 2-h run at 0.1 s has 72 000);
@@ -146,6 +146,13 @@ def efficiency_speed(series: Mapping[str, np.ndarray], result: Mapping[str, Any]
     curve = result["efficiency_vs_speed"]
     ax.plot(3.6 * np.asarray(curve["speed_mps"]), 100.0 * np.asarray(curve["efficiency"]), "o-",
             color="tab:red", label="energy-weighted per speed bin (steady and transient)")
+    steady = result["fig14"]["curves"]["steady"] if "fig14" in result else None
+    if steady and steady["speed_mps"]:
+        ax.plot(3.6 * np.asarray(steady["speed_mps"]), 100.0 * np.asarray(steady["efficiency"]), "s--",
+                color="tab:green", ms=4, label="energy-weighted per speed bin, steady speed only")
+    for speed_kmh, seed_eff, _ in fig14.SEED_POINTS:
+        ax.plot(speed_kmh, 100.0 * seed_eff, "D", ms=9, color="black",
+                label=f"seed 002: {100.0 * seed_eff:.1f} % at {speed_kmh:g} km/h (its text; Fig. 14 unreadable)")
     peaks = efficiency_peaks(series)
     title = "Propulsion efficiency against speed (cf. seed 002 Fig. 14)"
     for key, marker, color, what in (("steady", "s", "tab:green", "steady-speed peak"),

@@ -28,7 +28,7 @@ KPI_UNITS = {
     "sim_time_s": "s", "energy_consumed_kwh": "kWh", "energy_traction_kwh": "kWh", "energy_aux_kwh": "kWh",
     "energy_regen_kwh": "kWh", "energy_chopper_kwh": "kWh", "energy_genset_kwh": "kWh", "fuel_kg": "kg",
     "co2_kg": "kg", "soc_start": "-", "soc_end": "-", "soc_estimated_end": "-",
-    "peak_propulsion_efficiency": "-", "energy_balance_error_kwh": "kWh", "wall_time_s": "s",
+    "peak_propulsion_efficiency": "-", "propulsion_efficiency_steady_peak": "-", "energy_balance_error_kwh": "kWh", "wall_time_s": "s",
     "energy_regen_generated_kwh": "kWh", "energy_balance_relative_error": "-", "energy_throughput_kwh": "kWh",
 }
 PLOT_TITLES = {
@@ -57,10 +57,18 @@ def _table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> list[str]:
     return lines + [""]
 
 
+# What a KPI is where its key does not say it (the efficiency headline was read as the seed's steady 86.7 %).
+KPI_MEANING = {
+    "peak_propulsion_efficiency": "transient peak: the best single motoring interval, accelerating ones included",
+    "propulsion_efficiency_steady_peak": "steady-speed peak (|dv/dt| <= 0.01 m/s²): the one to set against "
+                                         "seed 002's 86.7 % at 9 km/h",
+}
+
+
 def kpi_section(result: Mapping[str, Any]) -> list[str]:
     kpis = result["kpis"]
-    return ["## KPIs", ""] + _table(("KPI", "value", "unit"),
-                                    [(k, v, KPI_UNITS.get(k, "")) for k, v in kpis.items()])
+    return ["## KPIs", ""] + _table(("KPI", "value", "unit", "what"),
+                                    [(k, v, KPI_UNITS.get(k, ""), KPI_MEANING.get(k, "")) for k, v in kpis.items()])
 
 
 def energy_section(result: Mapping[str, Any]) -> list[str]:
@@ -150,6 +158,9 @@ def render(result: Mapping[str, Any], plots: Mapping[str, Path], report_dir: Pat
         lines += [f"> {n}" for n in notes] + [""]
     lines += [f"{result['samples']} samples at {_fmt(result['dt_s'])} s.", ""]
     lines += kpi_section(result) + energy_section(result) + reference_section(result)
+    if "fig14" in result:
+        from raps_analysis import fig14
+        lines += fig14.report_lines(result["fig14"])
     lines += sizing_section(sizing) + plots_section(plots, report_dir)
     return "\n".join(lines)
 
