@@ -28,6 +28,11 @@ SEED_HPPC_MAX_MV = {"rint": 180.0, "thevenin": 40.0, "dual_polarization": 40.0}
 SEED_MEAN_MV = 10.0
 SEED_UDDS_RINT_VS_THEVENIN = 0.05
 USAGE_ERROR = 2
+# Why the reference cell misses the seed's RC bounds (README, "Seed 000's battery models").
+REFERENCE_WHY_NOT = ("the RC models' HPPC maxima sit at the 1C pulses, where the DFN cell's charge-transfer "
+                     "response is non-linear in the current (its 1 s resistance at SOC 0.6 falls from 33 mOhm at "
+                     "0.7C to 23 mOhm at 2C) and its diffusion slower than one or two fixed time constants; the "
+                     "seed's [46] fitted a measured cell")
 
 
 def udds_current_a(capacity_ah: float | None = None) -> tuple[np.ndarray, float]:
@@ -109,6 +114,8 @@ def print_table(doc: dict[str, Any], source: str) -> None:
               f"from the OCV (seed: ~{100 * SEED_UDDS_RINT_VS_THEVENIN:g} %)")
     for name, ok in doc["checks"].items():
         print(f"  {'ok  ' if ok else 'FAIL'} {name}")
+    if "why_not" in doc:
+        print(f"  why not: {doc['why_not']}")
 
 
 def main(args: argparse.Namespace) -> int:
@@ -126,6 +133,8 @@ def main(args: argparse.Namespace) -> int:
             source = (f"reference cell: PyBaMM DFN, {cell_reference.PARAMETER_SET} LiFePO4 "
                       f"{cell_reference.CAPACITY_AH:g} Ah (raps_bms.cell_reference)")
         doc = compare(hppc, udds)
+        if not args.hppc and not all(doc["checks"].values()):
+            doc["why_not"] = REFERENCE_WHY_NOT
     except ValueError as err:
         print(f"raps cells: error: {err}", file=sys.stderr)
         return USAGE_ERROR

@@ -37,3 +37,4 @@ def test_raps_cells_reproduces_the_seed_ordering_and_mean_bounds(capsys):
         assert hppc[name]["mean_error_mv"] < 10.0 and udds[name]["mean_error_mv"] < 10.0
     assert hppc["dual_polarization"]["mean_error_mv"] < hppc["thevenin"]["mean_error_mv"] < hppc["rint"]["mean_error_mv"]
     assert 40.0 < hppc["thevenin"]["max_error_mv"] < 80.0      # the measured departure, pinned
+    assert "non-linear in the current" in doc["why_not"]        # and the output says why
