@@ -4,14 +4,14 @@ import math
 
 import pytest
 
-from raps_analysis import fig14, report
+from raps_analysis import analysis_report, fig14
 
 
 @pytest.fixture(scope="module")
 def compared():
-    from raps_bringup.run import engine, run_inputs
+    from raps_bringup.run import inprocess_engine, run_inputs
     inputs = run_inputs.load(None, None)
-    series, _ = engine.simulate(inputs.config, inputs.mission, inputs.step_s)
+    series, _ = inprocess_engine.simulate(inputs.config, inputs.mission, inputs.step_s)
     return fig14.compare(series)
 
 
@@ -38,6 +38,6 @@ def test_the_text_s_trend_is_checked(compared):
 def test_the_report_names_both_peaks_and_what_cannot_be_read(compared):
     text = "\n".join(fig14.report_lines(compared))
     assert "86.7 %" in text and "64.4 %" in text and "88.8 %" in text and "Not readable" in text
-    assert "transient" in report.KPI_MEANING["peak_propulsion_efficiency"]
-    assert "steady-speed" in report.KPI_MEANING["propulsion_efficiency_steady_peak"]
+    assert "transient" in analysis_report.KPI_MEANING["peak_propulsion_efficiency"]
+    assert "steady-speed" in analysis_report.KPI_MEANING["propulsion_efficiency_steady_peak"]
     assert all(math.isfinite(v) for v in compared["curves"]["steady"]["efficiency"])
