@@ -49,10 +49,9 @@ def test_nees_stays_in_its_95_percent_band_over_20_real_packs():
     OCV offset, start SOC) and sensor offset drawn from the BMS's stated tolerances, capacity 3 %
     (assumption). The run-averaged NEES e²/σ² (1 dof) lies inside χ²(20)/20's 95 % band
     [0.48, 1.71] on average over time and at >= 90 % of the samples, and the run-averaged squared
-    error equals the run-averaged reported variance to that band. Measured: time mean 0.88, inside
-    at 100 % of the samples (draw seed 1); over eight independent draws of 20 packs, seven pass both,
-    one has its time mean at 1.71 (a draw with a 2.3 sigma OCV offset and a 0.92 start, where the
-    estimate, pushed into the knee of the curve, claims too much)."""
+    error equals the run-averaged reported variance to that band. Measured: time mean 0.70, inside
+    at 99 % of the samples (draw seed 1; draw seed 2: 0.71, 95 %). Started near a full pack the
+    filter claims too much still: test_nees_near_a_full_pack_is_bounded."""
     rng = np.random.default_rng(1)
     nominal = BmsParams()
     nees, sq, var = [], [], []
