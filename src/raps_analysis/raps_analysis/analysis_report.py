@@ -53,10 +53,18 @@ def _table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> list[str]:
     return lines + [""]
 
 
+# What a KPI is where its key does not say it (the efficiency headline was read as the seed's steady 86.7 %).
+KPI_MEANING = {
+    "peak_propulsion_efficiency": "transient peak: the best single motoring interval, accelerating ones included",
+    "propulsion_efficiency_steady_peak": "steady-speed peak (|dv/dt| <= 0.01 m/s²): the one to set against "
+                                         "seed 002's 86.7 % at 9 km/h",
+}
+
+
 def kpi_section(result: Mapping[str, Any]) -> list[str]:
     kpis = result["kpis"]
-    return ["## KPIs", ""] + _table(("KPI", "value", "unit"),
-                                    [(k, v, kpi.unit_of(k)) for k, v in kpis.items()])
+    return ["## KPIs", ""] + _table(("KPI", "value", "unit", "what"),
+                                    [(k, v, kpi.unit_of(k), KPI_MEANING.get(k, "")) for k, v in kpis.items()])
 
 
 def energy_section(result: Mapping[str, Any]) -> list[str]:
@@ -146,6 +154,9 @@ def render(result: Mapping[str, Any], plots: Mapping[str, Path], report_dir: Pat
         lines += [f"> {n}" for n in notes] + [""]
     lines += [f"{result['samples']} samples at {_fmt(result['dt_s'])} s.", ""]
     lines += kpi_section(result) + energy_section(result) + reference_section(result)
+    if "fig14" in result:
+        from raps_analysis import fig14
+        lines += fig14.report_lines(result["fig14"])
     lines += sizing_section(sizing) + plots_section(plots, report_dir)
     return "\n".join(lines)
 
