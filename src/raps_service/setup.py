@@ -1,8 +1,18 @@
+import os
+import runpy
 from glob import glob
 
 from setuptools import setup
 
 package_name = 'raps_service'
+# The models of the backward-looking engine and its step loop (the nodes, the KPIs and the numpy parts stay
+# interpreted).
+COMPILED = ['signals', 'vehicle_body', 'driveline', 'connection', 'generator', 'willans_engine', 'powertrain',
+            'supervisor', 'day_loop']
+
+
+# mypyc build of the model modules, shared with the APLA100-E's packages; colcon runs setup.py here.
+MYPYC = runpy.run_path(os.path.join('..', 'mypyc_modules.py'))
 
 
 setup(
@@ -17,6 +27,10 @@ setup(
     ],
     # py.typed: mypy reads this package's types when it compiles the packages that import it.
     package_data={package_name: ['py.typed']},
+    # The plant's group (the generator's loss models) and the BMS's (the loop steps it natively) linked.
+    ext_modules=MYPYC['compiled_modules'](package_name, COMPILED,
+                                          links=[MYPYC['compiled_list']('raps_plant'),
+                                                 MYPYC['compiled_list']('raps_bms')]),
     install_requires=['setuptools'],
     zip_safe=True,
     maintainer='RAPS developers',

@@ -272,6 +272,36 @@ def current_for_power(e_v: float, r_ohm: float, power_w: float) -> tuple[float, 
     return -smaller, served
 
 
+def table_value(x: float, xs: list[float], ys: list[float]) -> float:
+    """numpy.interp(x, xs, ys) of one value, bit for bit (its binary search and formula, flat beyond the
+    ends), without numpy's per-call overhead (~0.7 us, ten calls a step for a Rint pack)."""
+    if x != x:
+        return x
+    n = len(xs)
+    if x < xs[0]:
+        return ys[0]
+    if x > xs[n - 1]:
+        return ys[n - 1]
+    lo, hi = 0, n - 1
+    while hi - lo > 1:        # xs[lo] <= x < xs[hi], or x == xs[n - 1]
+        mid = (lo + hi) // 2
+        if xs[mid] <= x:
+            lo = mid
+        else:
+            hi = mid
+    if x == xs[n - 1]:
+        return ys[n - 1]
+    if xs[lo] == x:
+        return ys[lo]
+    slope = (ys[lo + 1] - ys[lo]) / (xs[lo + 1] - xs[lo])
+    value = slope * (x - xs[lo]) + ys[lo]
+    if value != value:
+        value = slope * (x - xs[lo + 1]) + ys[lo + 1]
+        if value != value and ys[lo] == ys[lo + 1]:
+            value = ys[lo]
+    return value
+
+
 class BatteryPack:
     """Traction pack, Li-ion (seed 002 eq. 6-13) or Rint (seed 000 eq. 3-37..3-41), one step at a time."""
 
@@ -285,6 +315,8 @@ class BatteryPack:
         soc[0] = OCV_TABLE_FLOOR_SOC
         self.ocv_table_soc = soc
         self.ocv_table_v = np.array([zero_current_voltage_v(params, params.capacity_ah * (1.0 - s)) for s in soc])
+        self._ocv_soc: list[float] = self.ocv_table_soc.tolist()
+        self._ocv_v: list[float] = self.ocv_table_v.tolist()
         # Memo of the last step length's gains and of the last capacity's eq. 9/10 coefficients: the
         # hot loop asks for the same dt every step and for the same it_k in the limits of step k and
         # the solve of step k+1. Pure functions of their argument, so the state stays caller-owned.
@@ -303,7 +335,7 @@ class BatteryPack:
     def ocv_v(self, soc: float) -> float:
         """Rested open-circuit voltage [V] at ``soc``: the table for Rint, eq. 9 at i* = 0 for Li-ion."""
         if self._rint:
-            return float(np.interp(soc, self.ocv_table_soc, self.ocv_table_v))
+            return table_value(soc, self._ocv_soc, self._ocv_v)
         return zero_current_voltage_v(self.params, self.params.capacity_ah * (1.0 - min(max(soc, 0.005), 1.0)))
 
     def filter_gains(self, dt_s: float) -> tuple[float, float]:

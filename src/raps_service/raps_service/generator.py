@@ -94,16 +94,20 @@ class Generator:
         self._electrical_loss = e
         self._k1, self._k2 = e.linear, e.quadratic_per_w
         self._speed_loss = params.speed_loss
-        self._curve_w = [float(n) * RPM for n in params.output_curve_speed_rpm]
-        self._curve_p = [float(f) * params.rated_power_w for f in params.output_curve_fraction]
+        self._curve_w: list[float] = [float(n) * RPM for n in params.output_curve_speed_rpm]
+        self._curve_p: list[float] = [float(f) * params.rated_power_w for f in params.output_curve_fraction]
+
+    def speed_loss_w(self, speed_radps: float) -> float:
+        """The part of P_loss that depends on ω_G alone: iron, friction and fan."""
+        return self._speed_loss.loss_w(0.0, speed_radps)
 
     def no_load_loss_w(self, speed_radps: float) -> float:
         """P_loss at P_G = 0: field, iron, friction and fan."""
-        return self._electrical_loss.loss_w(0.0) + self._speed_loss.loss_w(0.0, speed_radps)
+        return self._electrical_loss.loss_w(0.0) + self.speed_loss_w(speed_radps)
 
     def loss_w(self, power_w: float, speed_radps: float) -> float:
         """P_loss at output ``power_w`` and ω_G."""
-        return self._electrical_loss.loss_w(power_w) + self._speed_loss.loss_w(0.0, speed_radps)
+        return self._electrical_loss.loss_w(power_w) + self.speed_loss_w(speed_radps)
 
     def max_power_w(self, speed_radps: float) -> float:
         """The output envelope at ω_G [W], linear between its points and flat beyond them."""
@@ -120,7 +124,13 @@ class Generator:
         """P_G of eq. 3-15 for input T_G, ω_G (0 when the torque does not cover the no-load loss)."""
         if torque_nm <= 0.0 or speed_radps <= 0.0:
             return 0.0
-        c = self.no_load_loss_w(speed_radps) - torque_nm * speed_radps
+        return self.electrical_power_at(torque_nm, speed_radps, self.speed_loss_w(speed_radps))
+
+    def electrical_power_at(self, torque_nm: float, speed_radps: float, speed_loss_w: float) -> float:
+        """:meth:`electrical_power_w` with the speed part of the loss at ω_G given (:meth:`speed_loss_w`)."""
+        if torque_nm <= 0.0 or speed_radps <= 0.0:
+            return 0.0
+        c = self._electrical_loss.loss_w(0.0) + speed_loss_w - torque_nm * speed_radps
         if c >= 0.0:
             return 0.0
         b = 1.0 + self._k1
@@ -136,11 +146,27 @@ class Generator:
         """T_G that makes P_G = ``power_w`` at ω_G (0 for no output or no speed)."""
         if power_w <= 0.0 or speed_radps <= 0.0:
             return 0.0
-        return (power_w + self.loss_w(power_w, speed_radps)) / speed_radps
+        return self.torque_for_power_at(power_w, speed_radps, self.speed_loss_w(speed_radps))
+
+    def torque_for_power_at(self, power_w: float, speed_radps: float, speed_loss_w: float) -> float:
+        """:meth:`torque_for_power` with the speed part of the loss at ω_G given."""
+        if power_w <= 0.0 or speed_radps <= 0.0:
+            return 0.0
+        return (power_w + (self._electrical_loss.loss_w(power_w) + speed_loss_w)) / speed_radps
 
     def max_torque_nm(self, speed_radps: float, power_cap_w: float = math.inf) -> float:
         """Largest useful T_G at ω_G: the envelope, or ``power_cap_w`` of output if lower."""
         return self.torque_for_power(min(self.max_power_w(speed_radps), power_cap_w), speed_radps)
+
+    def max_torque_at(self, speed_radps: float, max_power_w: float, speed_loss_w: float,
+                      power_cap_w: float = math.inf) -> float:
+        """:meth:`max_torque_nm` with the envelope and the speed part of the loss at ω_G given."""
+        return self.torque_for_power_at(min(max_power_w, power_cap_w), speed_radps, speed_loss_w)
+
+    @property
+    def envelope(self) -> tuple[list[float], list[float]]:
+        """The output envelope's points: (ω_G [rad/s], P_G,max [W])."""
+        return self._curve_w, self._curve_p
 
     def efficiency_table(self, torque_nm: np.ndarray, speed_radps: np.ndarray) -> np.ndarray:
         """η_G over the grid torque × speed (rows: speeds), NaN outside the output envelope."""

@@ -3,6 +3,11 @@
 Besides these, the components use two signals of raps_core.signals unchanged, so raps_bms's battery runs
 as it does for the APLA100-E: ``PowerFlow`` (supervisor → battery: ``aux_power_w``) and ``DriveState``
 (powertrain → battery: ``dc_power_w`` < 0 is the generator's power returned to the DC bus).
+
+Speed: scripts/setup compiles these with mypyc (raps_service's setup.py), so, as raps_core.signals explains,
+they are plain (not frozen) dataclasses with their __init__ written out (mypyc leaves a generated one
+interpreted, ~0.1 us a field when frozen); treat them as immutable all the same: nothing assigns to a field
+after __init__ (tests/test_engine.py checks each written-out __init__ against the fields).
 """
 from __future__ import annotations
 
@@ -17,7 +22,7 @@ GEN_CHARGE = 2       # engine charging: 3-18/3-19 or 3-24/3-25
 GEN_AUX = 3          # baseline: the generator feeds the auxiliary loads directly
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass
 class WheelDemand:
     """Vehicle → powertrain: what the drive cycle asks of the wheels over one interval (seed 000 eq. 3-1 .. 3-6)."""
 
@@ -43,8 +48,19 @@ class WheelDemand:
     def standing(self) -> bool:
         return self.speed_mps == 0.0 and self.accel_mps2 == 0.0
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, speed_mps: float, accel_mps2: float, wheel_speed_radps: float, wheel_torque_nm: float,
+                 drive_force_n: float, drag_force_n: float, rolling_force_n: float) -> None:
+        self.speed_mps = speed_mps
+        self.accel_mps2 = accel_mps2
+        self.wheel_speed_radps = wheel_speed_radps
+        self.wheel_torque_nm = wheel_torque_nm
+        self.drive_force_n = drive_force_n
+        self.drag_force_n = drag_force_n
+        self.rolling_force_n = rolling_force_n
 
-@dataclass(frozen=True, slots=True)
+
+@dataclass
 class RapsCommand:
     """Supervisor → powertrain: the power-management decision for the coming interval."""
 
@@ -58,8 +74,22 @@ class RapsCommand:
     soc_used: float = NAN             # the BMS estimate the decision was made on
     charge_latched: bool = False      # low-SOC rule latched until the high threshold
 
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, engine_on: bool = True, regen_enabled: bool = False, charge_enabled: bool = False,
+                 pto_active: bool = False, stationary: bool = False, aux_follow_w: float = 0.0,
+                 max_dc_power_w: float = 0.0, soc_used: float = NAN, charge_latched: bool = False) -> None:
+        self.engine_on = engine_on
+        self.regen_enabled = regen_enabled
+        self.charge_enabled = charge_enabled
+        self.pto_active = pto_active
+        self.stationary = stationary
+        self.aux_follow_w = aux_follow_w
+        self.max_dc_power_w = max_dc_power_w
+        self.soc_used = soc_used
+        self.charge_latched = charge_latched
 
-@dataclass(frozen=True, slots=True)
+
+@dataclass
 class PowertrainState:
     """Powertrain → supervisor (and the record): the interval it accounts, every power flow in it [W]."""
 
@@ -95,3 +125,49 @@ class PowertrainState:
     generator_loss_w: float = 0.0
     power_electronics_loss_w: float = 0.0
     full_load_exceeded: bool = False       # the cycle asked more than the engine's full-load torque
+
+    # Written out (not generated) so that mypyc compiles it: see the module docstring.
+    def __init__(self, gear: int = 0, braking: bool = False, engine_on: bool = False,
+                 engine_started: bool = False, engine_speed_radps: float = 0.0, engine_torque_nm: float = 0.0,
+                 resist_torque_nm: float = 0.0, transmission_torque_nm: float = 0.0,
+                 transmission_speed_radps: float = 0.0, charge_torque_nm: float = 0.0,
+                 engine_efficiency: float = NAN, charge_efficiency: float = NAN, bmep_pa: float = 0.0,
+                 fuel_rate_kgps: float = 0.0, generator_mode: int = GEN_OFF, generator_torque_nm: float = 0.0,
+                 generator_speed_radps: float = 0.0, generator_efficiency: float = NAN,
+                 generator_power_w: float = 0.0, dc_power_w: float = 0.0, fuel_power_w: float = 0.0,
+                 wheel_power_w: float = 0.0, final_drive_loss_w: float = 0.0, transmission_loss_w: float = 0.0,
+                 bell_housing_loss_w: float = 0.0, engine_loss_w: float = 0.0, resist_power_w: float = 0.0,
+                 brake_power_w: float = 0.0, connection_loss_w: float = 0.0, generator_loss_w: float = 0.0,
+                 power_electronics_loss_w: float = 0.0, full_load_exceeded: bool = False) -> None:
+        self.gear = gear
+        self.braking = braking
+        self.engine_on = engine_on
+        self.engine_started = engine_started
+        self.engine_speed_radps = engine_speed_radps
+        self.engine_torque_nm = engine_torque_nm
+        self.resist_torque_nm = resist_torque_nm
+        self.transmission_torque_nm = transmission_torque_nm
+        self.transmission_speed_radps = transmission_speed_radps
+        self.charge_torque_nm = charge_torque_nm
+        self.engine_efficiency = engine_efficiency
+        self.charge_efficiency = charge_efficiency
+        self.bmep_pa = bmep_pa
+        self.fuel_rate_kgps = fuel_rate_kgps
+        self.generator_mode = generator_mode
+        self.generator_torque_nm = generator_torque_nm
+        self.generator_speed_radps = generator_speed_radps
+        self.generator_efficiency = generator_efficiency
+        self.generator_power_w = generator_power_w
+        self.dc_power_w = dc_power_w
+        self.fuel_power_w = fuel_power_w
+        self.wheel_power_w = wheel_power_w
+        self.final_drive_loss_w = final_drive_loss_w
+        self.transmission_loss_w = transmission_loss_w
+        self.bell_housing_loss_w = bell_housing_loss_w
+        self.engine_loss_w = engine_loss_w
+        self.resist_power_w = resist_power_w
+        self.brake_power_w = brake_power_w
+        self.connection_loss_w = connection_loss_w
+        self.generator_loss_w = generator_loss_w
+        self.power_electronics_loss_w = power_electronics_loss_w
+        self.full_load_exceeded = full_load_exceeded

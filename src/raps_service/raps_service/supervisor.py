@@ -55,12 +55,17 @@ class SupervisorParams:
                              f"supervisor.soc_high_above_floor = {self.soc_high_above_floor!r}")
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass
 class SupervisorState:
     """Caller-owned state: the interval the last decision was for, and the low-SOC latch."""
 
     interval: int = 0
     latched: bool = False
+
+    # Written out (not generated) so that mypyc compiles it (raps_service.signals).
+    def __init__(self, interval: int = 0, latched: bool = False) -> None:
+        self.interval = interval
+        self.latched = latched
 
 
 class Supervisor:
@@ -77,6 +82,12 @@ class Supervisor:
         if not soc_floor <= self.soc_low <= self.soc_high <= params.soc_full:
             raise ValueError(f"SOC thresholds {self.soc_low:g} (low) and {self.soc_high:g} (high) above the pack's "
                              f"floor {soc_floor:g} must lie in [floor, soc_full = {params.soc_full:g}]")
+        # The cycle's facts of every interval, computed once (raps_service.cycle_arrays).
+        from raps_service.cycle_arrays import supervisor_facts
+        self._moving, self._braking, self._work_site, self._aux_w, self._regen_speed = supervisor_facts(
+            body, day, params.regen_min_speed_mps)
+        self._steps = day.steps
+        self._dt_s = day.dt_s
 
     def initial_state(self) -> SupervisorState:
         return SupervisorState()
@@ -94,21 +105,17 @@ class Supervisor:
     def step(self, state: SupervisorState, *, pack: core_signals.PackState, powertrain_state: PowertrainState,
              dt_s: float) -> tuple[SupervisorState, tuple[RapsCommand, core_signals.PowerFlow]]:
         """The decision for the next interval from the pack and powertrain outputs of the last step."""
-        if dt_s != self.day.dt_s:
-            raise ValueError(f"dt_s = {dt_s!r} differs from the day's step {self.day.dt_s!r}")
+        if dt_s != self._dt_s:
+            raise ValueError(f"dt_s = {dt_s!r} differs from the day's step {self._dt_s!r}")
         k = state.interval + 1
         latched, command, flow = self.decide(state.latched, pack=pack, powertrain=powertrain_state, k=k)
         return SupervisorState(k, latched), (command, flow)
 
     def interval_facts(self, k: int) -> tuple[bool, bool, bool, float]:
         """(moving, braking, at a work site, auxiliary load) of interval k, from the day and the cycle."""
-        day = self.day
-        v, a = day.interval(k)
-        if k >= day.steps:
+        if k >= self._steps:
             return False, False, False, 0.0
-        moving = not (v == 0.0 and a == 0.0)
-        braking = moving and self.body.demand(v, a).braking
-        return moving, braking, int(day.kind[k]) == KIND_WORK_SITE, float(day.aux_power_w[k])
+        return self._moving[k], self._braking[k], self._work_site[k], self._aux_w[k]
 
     def decide(self, latched: bool, *, pack: core_signals.PackState, powertrain: PowertrainState,
                k: int) -> tuple[bool, RapsCommand, core_signals.PowerFlow]:
@@ -123,7 +130,7 @@ class Supervisor:
             latched = True
         elif soc >= self.soc_high:
             latched = False
-        regen = braking and self.day.interval(k)[0] > p.regen_min_speed_mps and soc < p.soc_full
+        regen = braking and k < self._steps and self._regen_speed[k] and soc < p.soc_full
         standing_engine_off = work_site or p.engine_off_at_traffic_stops
         engine_on = moving or latched or not standing_engine_off
         efficient = (not math.isnan(powertrain.charge_efficiency)

@@ -48,8 +48,8 @@ class VehicleBody:
         self.ees_mass_kg = ees_mass_kg
         p = params
         self.total_mass_kg = p.vehicle_mass_kg + ees_mass_kg + p.cargo_mass_kg                    # (3-7)
-        self._drag_n_per_mps2 = 0.5 * p.drag_coeff * p.air_density_kgpm3 * p.frontal_area_m2
-        self._rolling_n = p.rolling_resistance_coeff * self.total_mass_kg * p.gravity_mps2 * math.cos(p.road_grade_rad)
+        self.drag_n_per_mps2 = 0.5 * p.drag_coeff * p.air_density_kgpm3 * p.frontal_area_m2
+        self.rolling_n = p.rolling_resistance_coeff * self.total_mass_kg * p.gravity_mps2 * math.cos(p.road_grade_rad)
 
     def demand(self, speed_mps: float, accel_mps2: float) -> WheelDemand:
         """Wheel torque and speed for V_Des = ``speed_mps`` and A_Des = ``accel_mps2``."""
@@ -57,9 +57,9 @@ class VehicleBody:
             raise ValueError(f"V_Des = {speed_mps!r} m/s: the drive cycle must not reverse")
         r = self.params.effective_tyre_radius_m
         drive = self.total_mass_kg * accel_mps2                                 # (3-4)
-        drag = self._drag_n_per_mps2 * speed_mps * speed_mps                    # (3-5)
+        drag = self.drag_n_per_mps2 * speed_mps * speed_mps                    # (3-5)
         # (3-6): a tyre at rest has no rolling resistance to overcome.
-        rolling = self._rolling_n if speed_mps > 0.0 else 0.0
+        rolling = self.rolling_n if speed_mps > 0.0 else 0.0
         total = drive + drag + rolling                                          # (3-3)
         return WheelDemand(speed_mps=speed_mps, accel_mps2=accel_mps2, wheel_speed_radps=speed_mps / r,  # (3-1)
                            wheel_torque_nm=total * r,                           # (3-2)

@@ -152,9 +152,8 @@ class WillansEngine:
         self._fuel_per_pa_radps = params.displacement_m3 / (4.0 * math.pi * params.willans_e
                                                             * params.lower_heating_value_jpkg)
         self._loss_memo = (math.nan, math.nan)
-
-        self._full_w = [float(n) * RPM for n in params.full_load_speed_rpm]
-        self._full_t = [float(f) * params.max_torque_nm for f in params.full_load_fraction]
+        self._full_w: list[float] = [float(n) * RPM for n in params.full_load_speed_rpm]
+        self._full_t: list[float] = [float(f) * params.max_torque_nm for f in params.full_load_fraction]
 
     @property
     def idle_torque_nm(self) -> float:
@@ -184,6 +183,11 @@ class WillansEngine:
         w0, w1 = ws[i - 1], ws[i]
         return ts[i - 1] + (ts[i] - ts[i - 1]) * (speed_radps - w0) / (w1 - w0)
 
+    @property
+    def full_load_curve(self) -> tuple[list[float], list[float]]:
+        """The full-load curve's points: (ω_E [rad/s], T_E [Nm])."""
+        return self._full_w, self._full_t
+
     def loss_pressure_pa(self, speed_radps: float) -> float:
         memo_w, p_l = self._loss_memo
         if speed_radps != memo_w:
@@ -207,15 +211,32 @@ class WillansEngine:
 
     def fuel_rate_kgps(self, torque_nm: float, speed_radps: float) -> float:
         """ṁ_F of eq. 3-36 (0 under fuel cut-off, T_E <= −T_L) without building an EnginePoint."""
-        pressure = self._torque_to_bmep * torque_nm + self.loss_pressure_pa(speed_radps)
+        return self.fuel_rate_at(torque_nm, speed_radps, self.loss_pressure_pa(speed_radps))
+
+    def fuel_rate_at(self, torque_nm: float, speed_radps: float, loss_pressure_pa: float) -> float:
+        """:meth:`fuel_rate_kgps` with p_L(ω_E) given (the powertrain has it per interval)."""
+        pressure = self._torque_to_bmep * torque_nm + loss_pressure_pa
         return self._fuel_per_pa_radps * pressure * speed_radps if pressure > 0.0 else 0.0
 
     def efficiency(self, torque_nm: float, speed_radps: float) -> float:
         """η_E of eq. 3-32 at (T_E, ω_E); NaN under fuel cut-off."""
+        return self.efficiency_at(torque_nm, self.loss_pressure_pa(speed_radps)) if torque_nm > 0.0 else math.nan
+
+    def efficiency_at(self, torque_nm: float, loss_pressure_pa: float) -> float:
+        """:meth:`efficiency` with p_L(ω_E) given."""
         if torque_nm <= 0.0:
             return math.nan
         bmep = self._torque_to_bmep * torque_nm
-        return self.params.willans_e * bmep / (bmep + self.loss_pressure_pa(speed_radps))
+        return self.params.willans_e * bmep / (bmep + loss_pressure_pa)
+
+    def bmep_pa(self, torque_nm: float) -> float:
+        """p_me of eq. 3-29 at T_E."""
+        return self._torque_to_bmep * torque_nm
+
+    @property
+    def torque_to_bmep_per_m3(self) -> float:
+        """4π/V_d of eq. 3-29 (p_me = 4π·T_E/V_d)."""
+        return self._torque_to_bmep
 
     @property
     def start_fuel_kg(self) -> float:
