@@ -282,15 +282,17 @@ def table_value(x: float, xs: list[float], ys: list[float]) -> float:
         return ys[0]
     if x > xs[n - 1]:
         return ys[n - 1]
-    lo, hi = 0, n - 1
-    while hi - lo > 1:        # xs[lo] <= x < xs[hi], or x == xs[n - 1]
-        mid = (lo + hi) // 2
-        if xs[mid] <= x:
-            lo = mid
-        else:
-            hi = mid
     if x == xs[n - 1]:
         return ys[n - 1]
+    # The interval xs[lo] <= x < xs[lo + 1], found from a guess on an even grid (the OCV table's, its
+    # first point aside) and walked to: the interval numpy's binary search finds.
+    span = xs[n - 1] - xs[0]
+    lo = int((x - xs[0]) / span * (n - 1)) if span > 0.0 else 0
+    lo = 0 if lo < 0 else (n - 2 if lo > n - 2 else lo)
+    while xs[lo] > x:
+        lo -= 1
+    while xs[lo + 1] <= x:
+        lo += 1
     if xs[lo] == x:
         return ys[lo]
     slope = (ys[lo + 1] - ys[lo]) / (xs[lo + 1] - xs[lo])

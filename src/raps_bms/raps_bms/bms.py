@@ -25,6 +25,7 @@ contactor open, stops (no current flows).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -35,7 +36,7 @@ from raps_core.parameters import param, validate
 
 
 # Sensor-noise steps drawn per generator (see Bms.noise): 4096 steps = 6.8 min at 0.1 s.
-NOISE_BLOCK_STEPS = 4096
+NOISE_BLOCK_STEPS: Final = 4096
 
 
 def battery_state_current_a(pack_current_a: float) -> float:

@@ -40,26 +40,28 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 from raps_bms.battery_pack import BatteryPack
 
-SOC_PROBE = 1e-4
+SOC_PROBE: Final = 1e-4
 # The wake-up estimate weighs SOCs on a grid of OCV_GRID_POINTS over [OCV_SOC_MIN, 1] (eq. 9 diverges
 # at SOC 0); 0.05 % apart, finer than the narrowest posterior (the knee, ~250 V per unit SOC).
-OCV_SOC_MIN = 0.005
-OCV_GRID_POINTS = 2000
+OCV_SOC_MIN: Final = 0.005
+OCV_GRID_POINTS: Final = 2000
 # σ of an initial estimate is capped here: beyond, the voltage says nothing and SOC is clipped to [0, 1].
-MAX_INITIAL_SOC_STD = 0.5
+MAX_INITIAL_SOC_STD: Final = 0.5
 # The unscented transform of one Gaussian variable: points at ±√3 σ, weights 1/6 each and 2/3 at the mean
 # (they match its moments up to the fourth).
-_SIGMA_POINT = math.sqrt(3.0)
-_W1 = 1.0 / 6.0
+_SIGMA_POINT: Final = math.sqrt(3.0)
+_W1: Final = 1.0 / 6.0
 _W0 = 2.0 / 3.0
 
 
 # The covariance is kept as its upper triangle, row by row: index of (i, j), i <= j, in [SOC, b, d, ΔR, κ].
-N_STATES = 5
-_IDX = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 2 + abs(j - i) for j in range(N_STATES))
+# Final: mypyc keeps these constants in C statics (a plain module global is a dict look-up per use).
+N_STATES: Final = 5
+_IDX: Final = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 2 + abs(j - i) for j in range(N_STATES))
              for i in range(N_STATES))
 
 

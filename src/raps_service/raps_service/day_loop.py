@@ -17,7 +17,7 @@ from typing import Final
 
 from librt.strings import BytesWriter, read_f64_le, write_f64_le
 
-from raps_bms.bms import Bms
+from raps_bms.bms import Bms, BmsState
 from raps_core.signals import DriveState, PackState, PowerFlow
 from raps_service.powertrain import Driveline, EngineTerms, GeneratorTerms, Powertrain
 from raps_service.signals import PowertrainState, RapsCommand
@@ -116,8 +116,10 @@ def _pack(w: BytesWriter, s: PackState) -> None:
     write_f64_le(w, s.loss_w)
 
 
-def driveline(pt: Powertrain, table: bytes, k: int) -> Driveline:
-    """Interval k's Driveline from its row (the same object Powertrain.driveline builds from its demand)."""
+def driveline(pt: Powertrain, table: bytes, k: int, regen_enabled: bool) -> Driveline:
+    """Interval k's Driveline from its row: what Powertrain.driveline builds from its demand, less the
+    generator's terms at the transmission's speed where they cannot be used (no braking, or regeneration
+    not enabled: Powertrain.account_interval)."""
     at = 8 * ROW_VALUES * k
     moving = read_f64_le(table, at) != 0.0
     braking = read_f64_le(table, at + 8) != 0.0
@@ -133,8 +135,7 @@ def driveline(pt: Powertrain, table: bytes, k: int) -> Driveline:
                                   read_f64_le(table, at + 104), read_f64_le(table, at + 112),
                                   read_f64_le(table, at + 120),
                                   GeneratorTerms(w_g, read_f64_le(table, at + 136), gen.speed_loss_w(w_g)))
-        if braking:
-            # Only a braking interval regenerates (Powertrain.account_interval).
+        if braking and regen_enabled:
             w_r = read_f64_le(table, at + 144)
             regen = GeneratorTerms(w_r, read_f64_le(table, at + 152), gen.speed_loss_w(w_r))
     return Driveline(moving, braking, int(read_f64_le(table, at + 16)), read_f64_le(table, at + 24),
@@ -143,26 +144,27 @@ def driveline(pt: Powertrain, table: bytes, k: int) -> Driveline:
                      read_f64_le(table, at + 72) != 0.0, running, regen)
 
 
-def run_day(pt: Powertrain, sup: Supervisor, bms: Bms | None, table: bytes, steps: int, dt_s: float,
-            record: bool, rows: DayRows) -> None:
-    """Step the day's ``steps`` intervals (``table``: their rows), appending sample 0 and every step's
-    outputs to ``rows`` (``record`` False: sample 0 and the last)."""
+def run_day(pt: Powertrain, sup: Supervisor, bms: Bms | None, bms_start: BmsState | None, table: bytes,
+            steps: int, dt_s: float, record: bool, rows: DayRows) -> None:
+    """Step the day's ``steps`` intervals (``table``: their rows) from the BMS's state ``bms_start`` (its
+    initial_state(), None without a pack), appending sample 0 and every step's outputs to ``rows``
+    (``record`` False: sample 0 and the last)."""
     s_pt = pt.initial_state()
     s_sup = sup.initial_state()
     pt_out, drive_state = pt.initial_output(s_pt)
     command, flow = sup.initial_output(s_sup)
-    if bms is not None:
-        s_bms = bms.initial_state()
+    s_bms = bms_start
+    if bms is not None and s_bms is not None:
         pack = bms.initial_output(s_bms)
     else:
-        s_bms = None
         # What the baseline's supervisor is handed for a pack it does not have (positional: a call into
         # raps_core's group matches keywords at run time).
         pack = PackState(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, NAN, NAN)
     rows.append(pt_out, command, pack, flow)
     for k in range(1, steps + 1):
         # Jacobi: every output at t_k from the others' outputs at t_k-1.
-        s_pt, (pt_n, drive_n) = pt.step_interval(s_pt, driveline(pt, table, k - 1), command, dt_s)
+        s_pt, (pt_n, drive_n) = pt.step_interval(s_pt, driveline(pt, table, k - 1, command.regen_enabled),
+                                              command, dt_s)
         pack_n = pack
         if bms is not None and s_bms is not None:
             s_bms, pack_n = bms.step(s_bms, drive_state=drive_state, power_flow=flow, dt_s=dt_s)

@@ -10,7 +10,7 @@ from dataclasses import fields
 
 import numpy as np
 
-from raps_bms.bms import Bms
+from raps_bms.bms import Bms, BmsState
 from raps_service.config import ServiceConfig, build_body, build_powertrain
 from raps_service.cycle_arrays import DRIVELINE_COLUMNS, driveline_arrays, wheel_arrays
 from raps_service.day_loop import DayRows, run_day
@@ -28,6 +28,24 @@ PACK_FIELDS = ("voltage_v", "ocv_v", "current_a", "power_w", "bus_demand_w", "re
                "discharge_power_limit_w", "loss_w")
 
 
+# The BMS of the last packs and its wake-up state (~1 ms: the rest-voltage estimate on a 2 000-point SOC
+# grid, and the first block of sensor noise): functions of the pack's and the BMS's parameters alone, the
+# same for a day, its alpha_Reg = 0 twin (saving_causes) and a study's repeats. A Bms holds no run state
+# (the caller owns it; its memos are pure) and a state is never changed after it is made.
+_BMS: dict[tuple[object, object], tuple[Bms, BmsState]] = {}
+BMS_KEPT = 8
+
+
+def _bms(cfg: ServiceConfig) -> tuple[Bms, BmsState]:
+    key = (cfg.pack.battery, cfg.pack.bms)
+    if key not in _BMS:
+        while len(_BMS) >= BMS_KEPT:
+            del _BMS[next(iter(_BMS))]
+        bms = Bms(cfg.pack.battery, cfg.pack.bms)
+        _BMS[key] = (bms, bms.initial_state())
+    return _BMS[key]
+
+
 def simulate(cfg: ServiceConfig, *, baseline: bool = False, day: DaySchedule | None = None,
              record: bool = True) -> dict[str, np.ndarray]:
     """Run the service day; returns the series (``record=False``: only the first and last samples)."""
@@ -36,14 +54,14 @@ def simulate(cfg: ServiceConfig, *, baseline: bool = False, day: DaySchedule | N
     body = build_body(cfg, baseline=baseline)
     pt = build_powertrain(cfg, baseline=baseline)
     sup = Supervisor(cfg.params["supervisor"], day=day, body=body, soc_floor=cfg.pack.soc_floor, baseline=baseline)
-    bms = None if baseline else Bms(cfg.pack.battery, cfg.pack.bms)
+    bms, bms_start = (None, None) if baseline else _bms(cfg)
     n_steps = day.steps
     # The cycle's part of every interval, for the whole day at once (cycle_arrays).
     wheel = wheel_arrays(body, day)
     columns = driveline_arrays(pt, wheel)
     table = np.ascontiguousarray(np.column_stack([columns[c] for c in DRIVELINE_COLUMNS]), dtype="<f8")
     rows = DayRows()
-    run_day(pt, sup, bms, table.tobytes(), n_steps, dt, record, rows)
+    run_day(pt, sup, bms, bms_start, table.tobytes(), n_steps, dt, record, rows)
 
     sample_steps = np.arange(n_steps + 1) if record else np.array([0, n_steps])
     # The vehicle's output at t_k is the demand of interval k (k = N: past the end, standing).
