@@ -340,28 +340,29 @@ class SocEstimator:
             e_lo = h_lo - h_mean - h_s * (s_lo - x_s)
             r_meas += _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
-        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S.
-        u = [0.0] * N_STATES
-        for i in range(N_STATES):
-            row = _IDX[i]
-            total = 0.0
-            for j in range(N_STATES):
-                total += cov[row[j]] * jacobian[j]
-            u[i] = total
-        s = r_meas
-        for i in range(N_STATES):
-            s += jacobian[i] * u[i]
+        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S. Written out over the upper triangle (:data:`_IDX`)
+        # with the sums in index order, as loops would add them: unboxed under mypyc, ~4 times faster.
+        j0, j1, j2, j3, j4 = jacobian
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = cov
+        u0 = 0.0 + c0 * j0 + c1 * j1 + c2 * j2 + c3 * j3 + c4 * j4
+        u1 = 0.0 + c1 * j0 + c5 * j1 + c6 * j2 + c7 * j3 + c8 * j4
+        u2 = 0.0 + c2 * j0 + c6 * j1 + c9 * j2 + c10 * j3 + c11 * j4
+        u3 = 0.0 + c3 * j0 + c7 * j1 + c10 * j2 + c12 * j3 + c13 * j4
+        u4 = 0.0 + c4 * j0 + c8 * j1 + c11 * j2 + c13 * j3 + c14 * j4
+        s = r_meas + j0 * u0 + j1 * u1 + j2 * u2 + j3 * u3 + j4 * u4
         innovation = (voltage_measured_v - (h_mean + offset - r_err * current)) / s
-        for i in range(N_STATES):
-            ui = u[i] / s
-            row = _IDX[i]
-            for j in range(i, N_STATES):
-                cov[row[j]] -= ui * u[j]
+        k0, k1, k2, k3, k4 = u0 / s, u1 / s, u2 / s, u3 / s, u4 / s
+        covariance = (c0 - k0 * u0, c1 - k0 * u1, c2 - k0 * u2, c3 - k0 * u3, c4 - k0 * u4,
+                      c5 - k1 * u1, c6 - k1 * u2, c7 - k1 * u3, c8 - k1 * u4,
+                      c9 - k2 * u2, c10 - k2 * u3, c11 - k2 * u4,
+                      c12 - k3 * u3, c13 - k3 * u4,
+                      c14 - k4 * u4)
+        u = (u0, u1, u2, u3, u4)
         new_soc = soc_pred + u[0] * innovation
         new_soc = 0.0 if new_soc < 0.0 else (1.0 if new_soc > 1.0 else new_soc)
         new_bias = bias + u[1] * innovation
         return EstimatorState(
             soc=new_soc, bias_a=new_bias, ocv_offset_v=offset + u[2] * innovation,
             resistance_error_ohm=r_err + u[3] * innovation, polarisation_error=kappa + u[4] * innovation,
-            covariance=tuple(cov), filtered_measured_a=filtered_measured, bias_weight=weight,
+            covariance=covariance, filtered_measured_a=filtered_measured, bias_weight=weight,
             coulomb_soc=state.coulomb_soc)

@@ -85,6 +85,8 @@ def driveline_arrays(pt: Powertrain, wheel: dict[str, np.ndarray]) -> dict[str, 
     t_t, w_t = backward(gear)
     active = moving.copy()
     for _ in range(len(ratios) - 1 if pt.kickdown else 0):
+        if not active.any():
+            break
         w_e = np.maximum(w_t, idle)
         over = eng.params.accessory_power_w / w_e + t_t > _curve(full_w, full_t, w_e)
         lower = np.maximum(gear - 1, 1)
