@@ -18,6 +18,8 @@ from raps_core import signals
 from raps_plant.braking_chopper import ChopperModelState
 from raps_plant.traction_drive import DriveModelState
 from raps_plant.vehicle_dynamics import VehicleState
+from raps_service import signals as service_signals
+from raps_service.supervisor import SupervisorState as ServiceSupervisorState
 from raps_bringup.run import engine
 from raps_bringup.run.config import load_config
 from raps_bringup.run.options import RunOptions
@@ -209,7 +211,9 @@ def test_record_false_keeps_the_first_and_last_sample(config):
 WRITTEN_OUT_INITS = (signals.DriveCommand, signals.DriveState, signals.Odometry, signals.PackState,
                      signals.ChopperState, signals.PowerFlow, signals.MissionPhase, signals.TaskCommand,
                      SupervisorState, TaskFollowState,
-                     DriveModelState, VehicleState, ChopperModelState, PackModelState, EstimatorState, BmsState)
+                     DriveModelState, VehicleState, ChopperModelState, PackModelState, EstimatorState, BmsState,
+                     service_signals.WheelDemand, service_signals.RapsCommand, service_signals.PowertrainState,
+                     ServiceSupervisorState)
 
 
 @pytest.mark.parametrize("cls", WRITTEN_OUT_INITS, ids=lambda cls: cls.__name__)

@@ -65,11 +65,12 @@ def simulate(cfg: ServiceConfig, *, baseline: bool = False, day: DaySchedule | N
 
     sample_steps = np.arange(n_steps + 1) if record else np.array([0, n_steps])
     # The vehicle's output at t_k is the demand of interval k (k = N: past the end, standing).
-    series = {f"wheel.{name}": wheel[name][sample_steps].copy() for name in WHEEL_FIELDS}
+    series = {f"wheel.{name}": wheel[name] if record else wheel[name][sample_steps] for name in WHEEL_FIELDS}
     for (prefix, names), flat in zip((("powertrain", POWERTRAIN_FIELDS), ("command", COMMAND_FIELDS),
                                       ("pack", PACK_FIELDS), ("power_flow", ("aux_power_w",))), rows.numeric()):
-        table_k = np.frombuffer(flat, dtype="<f8").reshape(rows.count, len(names)).T
-        series.update({f"{prefix}.{name}": table_k[j].copy() for j, name in enumerate(names)})
+        # One transposing copy; each series is a row of it.
+        table_k = np.frombuffer(flat, dtype="<f8").reshape(rows.count, len(names)).T.copy()
+        series.update({f"{prefix}.{name}": table_k[j] for j, name in enumerate(names)})
     series["time_s"] = sample_steps * dt
     series.update(day_columns(day, sample_steps))
     return series

@@ -119,6 +119,17 @@ class PackBuild:
         return 1.0 - self.unit.dod_max
 
 
+_TABLES: list[tuple[list[Pack], dict[str, UnitElectrical]]] = []
+
+
+def _installed_tables() -> tuple[list[Pack], dict[str, UnitElectrical]]:
+    """Table 3-1 and the unit figures as installed, read once per process (~5 ms of CSV, YAML and ament
+    index look-ups a read; a study builds a pack per variant). Shared: read-only."""
+    if not _TABLES:
+        _TABLES.append((load_packs(), load_units()))
+    return _TABLES[0]
+
+
 def build_pack(ees: EesParams, bms_template: BmsParams, *, packs: list[Pack] | None = None,
                units: Mapping[str, UnitElectrical] | None = None) -> PackBuild:
     """raps_bms parameters of ``ees.parallel_rows`` units of ``ees.pack`` in parallel.
@@ -126,8 +137,10 @@ def build_pack(ees: EesParams, bms_template: BmsParams, *, packs: list[Pack] | N
     ``bms_template`` gives the sensor and filter figures; its SOC window and charge-voltage ceiling are
     replaced by the unit's (DOD of Table 3-1, unit table).
     """
-    packs = load_packs() if packs is None else packs
-    units = load_units() if units is None else units
+    if packs is None or units is None:
+        default_packs, default_units = _installed_tables()
+        packs = default_packs if packs is None else packs
+        units = default_units if units is None else units
     by_name = {p.name: p for p in packs}
     if ees.pack not in by_name:
         raise ValueError(f"ees.pack = {ees.pack!r} is not a Table 3-1 unit: one of {sorted(by_name)}")

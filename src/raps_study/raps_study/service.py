@@ -105,14 +105,19 @@ class ServiceVehicleAdapter(VehicleAdapter):
         """The whole configuration (the pack built from Table 3-1) and the supervisor of the RAPS run
         built on it, whose SOC thresholds must fit between the pack's floor and full."""
         from raps_service.config import build_body
-        from raps_service.service_day import build_day
         from raps_service.supervisor import Supervisor
         cfg = self.configured(config_path, overrides)
+        Supervisor(cfg.params["supervisor"], day=self._day(cfg), body=build_body(cfg),
+                   soc_floor=cfg.pack.soc_floor, baseline=False)
+
+    def _day(self, cfg: Any) -> Any:
+        """The day of ``cfg`` (its day section at its step), built once per process (the cycle file is
+        read and resampled each time, ~7 ms); treat it as read-only."""
+        from raps_service.service_day import build_day
         day_key = (repr(cfg.params["day"]), cfg.step_s)
         if day_key not in self._days:
             self._days[day_key] = build_day(cfg.params["day"], cfg.step_s)
-        Supervisor(cfg.params["supervisor"], day=self._days[day_key], body=build_body(cfg),
-                   soc_floor=cfg.pack.soc_floor, baseline=False)
+        return self._days[day_key]
 
     def check_run_inputs(self, run: Mapping[str, Any]) -> None:
         return None
@@ -127,10 +132,9 @@ class ServiceVehicleAdapter(VehicleAdapter):
         """``raps_service.engine.run``'s KPIs, with the idling baseline simulated once per baseline
         configuration in this process (:meth:`baseline`): the variants of a pack study share it."""
         from raps_service import service_kpi
-        from raps_service.service_day import build_day
         engine = self.engine()
-        cfg = self._config().load_config(self.config_file(spec.config_path), spec.overrides)
-        day = build_day(cfg.params["day"], cfg.step_s)
+        cfg = self.configured(spec.config_path, spec.overrides)
+        day = self._day(cfg)
         start = time.perf_counter()
         series = engine.simulate(cfg, day=day)
         base = self.baseline(cfg, day)
