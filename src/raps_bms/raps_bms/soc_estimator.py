@@ -275,19 +275,24 @@ class SocEstimator:
         g, b = self.pack.filter_gains(dt_s)
         # P = F P Fᵀ + Q with F = I + k_q e_SOC e_bᵀ: SOC moves by +k_q per ampere of bias, since it is
         # subtracted. Row SOC first (P_0j += k_q P_1j), then column SOC (P_00 += k_q P_01, updated).
-        cov = list(state.covariance)
-        for j in range(N_STATES):
-            cov[_IDX[0][j]] += k_q * cov[_IDX[1][j]]
-        cov[0] += k_q * cov[_IDX[0][1]]
-        for i in range(N_STATES):
-            cov[_IDX[i][i]] += noise[i]
+        # Written out over the upper triangle (:data:`_IDX`), unboxed under mypyc: c0 .. c4 is row SOC,
+        # c1, c5 .. c8 row b, the diagonal c0, c5, c9, c12, c14.
+        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = state.covariance
+        c0 += k_q * c1
+        c1 += k_q * c5
+        c2 += k_q * c6
+        c3 += k_q * c7
+        c4 += k_q * c8
+        c0 += k_q * c1
+        n0, n1, n2, n3, n4 = noise
+        covariance = (c0 + n0, c1, c2, c3, c4, c5 + n1, c6, c7, c8, c9 + n2, c10, c11, c12 + n3, c13, c14 + n4)
         soc = state.soc - (current_measured_a - state.bias_a) * k_q
         # The filter's i* from the measured current: F (low-passed i_m) minus w b, w the low-passed unit
         # step since the start, so that a change of the offset estimate moves all of i* it explains.
         return EstimatorState(
             soc=0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc), bias_a=state.bias_a,
             ocv_offset_v=state.ocv_offset_v, resistance_error_ohm=state.resistance_error_ohm,
-            polarisation_error=state.polarisation_error, covariance=tuple(cov),
+            polarisation_error=state.polarisation_error, covariance=covariance,
             filtered_measured_a=g * state.filtered_measured_a + b * current_measured_a,
             bias_weight=g * state.bias_weight + b,
             coulomb_soc=state.coulomb_soc - current_measured_a * k_q)
