@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from raps_bms.table_lookup import table_value
 from raps_core.parameters import param, validate
 
 SECONDS_PER_HOUR = 3600.0
@@ -270,38 +271,6 @@ def current_for_power(e_v: float, r_ohm: float, power_w: float) -> tuple[float, 
     # Seed 000 eq. 3-38 with its sign (charge +), smaller root: P_desired = -served, I = -I_seed.
     smaller, _ = rint_current_roots(e_v, r_ohm, -served) if served < p_max else (-e_v / (2.0 * r_ohm), 0.0)
     return -smaller, served
-
-
-def table_value(x: float, xs: list[float], ys: list[float]) -> float:
-    """numpy.interp(x, xs, ys) of one value, bit for bit (its binary search and formula, flat beyond the
-    ends), without numpy's per-call overhead (~0.7 us, ten calls a step for a Rint pack)."""
-    if x != x:
-        return x
-    n = len(xs)
-    if x < xs[0]:
-        return ys[0]
-    if x > xs[n - 1]:
-        return ys[n - 1]
-    if x == xs[n - 1]:
-        return ys[n - 1]
-    # The interval xs[lo] <= x < xs[lo + 1], found from a guess on an even grid (the OCV table's, its
-    # first point aside) and walked to: the interval numpy's binary search finds.
-    span = xs[n - 1] - xs[0]
-    lo = int((x - xs[0]) / span * (n - 1)) if span > 0.0 else 0
-    lo = 0 if lo < 0 else (n - 2 if lo > n - 2 else lo)
-    while xs[lo] > x:
-        lo -= 1
-    while xs[lo + 1] <= x:
-        lo += 1
-    if xs[lo] == x:
-        return ys[lo]
-    slope = (ys[lo + 1] - ys[lo]) / (xs[lo + 1] - xs[lo])
-    value = slope * (x - xs[lo]) + ys[lo]
-    if value != value:
-        value = slope * (x - xs[lo + 1]) + ys[lo + 1]
-        if value != value and ys[lo] == ys[lo + 1]:
-            value = ys[lo]
-    return value
 
 
 class BatteryPack:

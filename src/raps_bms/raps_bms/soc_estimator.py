@@ -345,8 +345,8 @@ class SocEstimator:
             e_lo = h_lo - h_mean - h_s * (s_lo - x_s)
             r_meas += _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
-        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S. Written out over the upper triangle (:data:`_IDX`)
-        # with the sums in index order, as loops would add them: unboxed under mypyc, ~4 times faster.
+        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S. Written out over the upper triangle
+        # (:data:`_IDX`), the sums in index order as loops would add them: unboxed under mypyc, ~4 times faster.
         j0, j1, j2, j3, j4 = jacobian
         c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = cov
         u0 = 0.0 + c0 * j0 + c1 * j1 + c2 * j2 + c3 * j3 + c4 * j4

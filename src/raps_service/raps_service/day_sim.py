@@ -46,6 +46,11 @@ def _bms(cfg: ServiceConfig) -> tuple[Bms, BmsState]:
     return _BMS[key]
 
 
+def forget_bms() -> None:
+    """Drop the kept BMSs (a benchmark times the first day of a pack, wake-up estimate included)."""
+    _BMS.clear()
+
+
 def simulate(cfg: ServiceConfig, *, baseline: bool = False, day: DaySchedule | None = None,
              record: bool = True) -> dict[str, np.ndarray]:
     """Run the service day; returns the series (``record=False``: only the first and last samples)."""

@@ -26,7 +26,8 @@ import numpy as np
 
 from raps_service import service_kpi
 from raps_service.config import ServiceConfig, load_config
-from raps_service.day_sim import simulate
+from raps_service.day_sim import forget_bms, simulate
+from raps_service.fastsim_side import fastsim_udds
 from raps_service.service_day import DaySchedule, build_day
 
 def run(vehicle: str = "service_van", day: DaySchedule | None = None, config: str | Path | ServiceConfig | None = None,
@@ -50,18 +51,53 @@ def run(vehicle: str = "service_van", day: DaySchedule | None = None, config: st
     return series, kpis
 
 
-def benchmark(vehicle: str = "service_van",
-              overrides: Mapping[str, Mapping[str, Any]] | None = None) -> dict[str, Any]:
-    """Speed of the backward-looking engine on a UDDS service day (RAPS run, recording included)."""
+def benchmark(vehicle: str = "service_van", overrides: Mapping[str, Mapping[str, Any]] | None = None,
+              runs: int = 5, reference: bool = True) -> dict[str, Any]:
+    """Speed of the backward-looking engine (RAPS run, recording included): the UDDS service day, and the
+    vehicle on one UDDS beside FASTSim's conventional vehicle on the same UDDS (fastsim_side), ``runs``
+    times each, after one untimed run, every run from a fresh BMS (day_sim.forget_bms); CPU time is the
+    figure to compare on a shared machine."""
     cfg = load_config(vehicle, overrides)
     day = build_day(cfg.params["day"], cfg.step_s)
-    start = time.perf_counter()
+    forget_bms()
+    start, start_cpu = time.perf_counter(), time.process_time()
     simulate(cfg, day=day)
-    wall = time.perf_counter() - start
+    wall, cpu_day = time.perf_counter() - start, time.process_time() - start_cpu
     start = time.perf_counter()
     simulate(cfg, baseline=True, day=day)
     wall_base = time.perf_counter() - start
     sim = day.duration_s
-    return {"vehicle": cfg.name, "step_s": cfg.step_s, "steps": day.steps, "sim_time_s": sim, "wall_time_s": wall,
-            "steps_per_s": day.steps / wall, "real_time_factor": sim / wall, "us_per_step": 1e6 * wall / day.steps,
-            "baseline_wall_time_s": wall_base, "baseline_steps_per_s": day.steps / wall_base}
+    figures: dict[str, Any] = {
+        "vehicle": cfg.name, "step_s": cfg.step_s, "steps": day.steps, "sim_time_s": sim, "wall_time_s": wall,
+        "cpu_time_s": cpu_day, "steps_per_s_cpu": day.steps / cpu_day, "steps_per_s": day.steps / wall,
+        "real_time_factor": sim / wall, "us_per_step": 1e6 * wall / day.steps,
+        "baseline_wall_time_s": wall_base, "baseline_steps_per_s": day.steps / wall_base}
+    udds_cfg = load_config(vehicle, {**(overrides or {}), "day": {**(overrides or {}).get("day", {}), "work_sites": 0,
+                                                                   "cycles_per_leg": 1}})
+    udds = build_day(udds_cfg.params["day"], udds_cfg.step_s)
+    cpu, walls = [], []
+    for run in range(runs + 1):
+        forget_bms()
+        c0, w0 = time.process_time(), time.perf_counter()
+        simulate(udds_cfg, day=udds)
+        if run:
+            cpu.append(time.process_time() - c0)
+            walls.append(time.perf_counter() - w0)
+    figures.update({"udds_steps": udds.steps, "udds_cpu_time_s": _median(cpu),
+                    "udds_cpu_time_range_s": f"{min(cpu):.4f}-{max(cpu):.4f}",
+                    "udds_steps_per_s_cpu": udds.steps / _median(cpu), "udds_steps_per_s": udds.steps / _median(walls)})
+    fastsim = fastsim_udds(runs) if reference else {"absent": "not asked for"}
+    if "absent" in fastsim:
+        figures["fastsim_udds"] = fastsim["absent"]
+        return figures
+    f_cpu = fastsim["cpu_s"]
+    figures.update({"fastsim_udds_cpu_time_s": _median(f_cpu),
+                    "fastsim_udds_cpu_time_range_s": f"{min(f_cpu):.4f}-{max(f_cpu):.4f}",
+                    "fastsim_udds_steps_per_s_cpu": fastsim["steps"] / _median(f_cpu),
+                    "fastsim_udds_steps_per_s": fastsim["steps"] / _median(fastsim["wall_s"]),
+                    "udds_vs_fastsim_cpu": (udds.steps / _median(cpu)) / (fastsim["steps"] / _median(f_cpu))})
+    return figures
+
+
+def _median(values: list[float]) -> float:
+    return float(np.median(values))

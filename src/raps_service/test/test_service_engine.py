@@ -101,6 +101,12 @@ def test_the_inprocess_run_prints_the_json_kpis_last_and_writes_the_report(capsy
 
 
 def test_benchmark_reports_steps_per_second_and_real_time_factor():
-    result = engine.benchmark("service_van", overrides=SHORT)
-    assert result["steps"] == 2 * 1369 + 900
+    result = engine.benchmark("service_van", overrides=SHORT, runs=1, reference=False)
+    assert result["steps"] == 2 * 1369 + 900 and result["udds_steps"] == 1369
     assert result["steps_per_s"] > 1000.0 and result["real_time_factor"] > 1000.0
+    assert result["udds_steps_per_s_cpu"] > 1000.0 and result["fastsim_udds"] == "not asked for"
+
+
+def test_without_fastsim_the_reference_says_so(tmp_path):
+    from raps_service.fastsim_side import fastsim_udds
+    assert "absent" in fastsim_udds(1, python=tmp_path / "no-venv" / "python")

@@ -22,8 +22,13 @@ FIGURES: dict[tuple[str, str], tuple[str, str]] = {
     ("graph", "launch_and_discovery_s"): ("2c691b1 (4 s foreign-graph wait) 4.03-4.52 s; with localhost-only discovery "
                                           "now 1.14-1.60 s at load 8-13 (2026-12-24)", "<= 1.5 s"),
     ("bag", "read_s"): ("1.6 s (2026-12-13)", "analysis < 10 s"),
-    ("service", "steps_per_s"): ("FASTSim 3.1.0 2012 Ford Fusion, UDDS at 1 s: ~195 000 (2026-12-24)",
-                                 ">= FASTSim's conventional vehicle"),
+    ("service", "cpu_time_s"): ("bfedaf5 (before issue 24 item 1): 0.70 s (2026-12-24)", ""),
+    ("service", "steps_per_s_cpu"): ("bfedaf5 (before issue 24 item 1): ~37 000 (2026-12-24)", ""),
+    ("service", "udds_steps_per_s_cpu"): ("fastsim_udds_steps_per_s_cpu below (this run); before issue 24 item 1: "
+                                          "~33 000 (bfedaf5, 2026-12-24)", ">= FASTSim's conventional vehicle"),
+    ("service", "fastsim_udds_steps_per_s_cpu"): ("FASTSim 3.1.0 2012 Ford Fusion on its udds.csv, this run "
+                                                  "(/tmp/fastsim-venv)", ""),
+    ("service", "udds_vs_fastsim_cpu"): ("", ">= 1"),
     ("study", "dask_speedup_1_to_2"): ("pool 1.38-1.64 x (2026-12-15)", ">= 1.8 x"),
     ("study", "dask_vs_pool_2_pct"): ("+12 to +32 % (2026-12-15)", "<= 10 %"),
     ("study", "task_overhead_cpu_pct"): ("+0 to 2 % (2026-12-15)", "<= 5 %"),
