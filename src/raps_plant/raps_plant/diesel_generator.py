@@ -35,11 +35,11 @@ class GensetParams:
     max_bmep_pa: float = param(7.0e5, lo=0.0, lo_open=True, doc="full-load mean effective pressure [Pa]")
     willans_e: float = param(0.42, lo=0.0, hi=1.0, lo_open=True, doc="Willans indicated efficiency e [-]")
     gas_exchange_loss_pa: float = param(1.0e4, lo=0.0, doc="pumping loss p_LG [Pa]")
-    friction_k1_pa: float = param(1.44e5, lo=0.0, doc="friction loss coefficient k1 [Pa]")
-    friction_k2: float = param(0.46, lo=0.0, doc="friction loss coefficient k2 [-]")
-    friction_k3_s2pm2: float = param(9.1e-4, lo=0.0, doc="friction loss coefficient k3 [s2/m2]")
-    friction_k4_m: float = param(0.075, lo=0.0, doc="friction loss coefficient k4 [m]")
-    boost_pressure_ratio: float = param(1.0, lo=1.0, hi=5.0, doc="maximum boost pressure ratio Pi_max [-]")
+    friction_k1_pa: float = willans.friction_k1_field()
+    friction_k2: float = willans.friction_k2_field()
+    friction_k3_s2pm2: float = willans.friction_k3_field()
+    friction_k4_m: float = willans.friction_k4_field()
+    boost_pressure_ratio: float = willans.boost_pressure_ratio_field()
     cylinders: int = param(3, lo=1, hi=16, doc="number of cylinders [-]")
     stroke_bore_ratio: float = param(1.1, lo=0.5, hi=2.0, doc="stroke / bore [-]")
     generator_efficiency: float = param(0.92, lo=0.0, hi=1.0, lo_open=True, doc="eta_G [-]")
@@ -60,13 +60,13 @@ class GensetParams:
         displacement = 4.0 * math.pi * engine_power / (self.max_bmep_pa * self.engine_speed_radps)
         bore = (4.0 * displacement / (self.cylinders * math.pi * self.stroke_bore_ratio)) ** (1.0 / 3.0)
         stroke = self.stroke_bore_ratio * bore
-        friction = willans.friction_pressure_pa(self.friction_k1_pa, self.friction_k2, self.friction_k3_s2pm2,
-                                                self.friction_k4_m, self.boost_pressure_ratio, stroke, bore,
-                                                self.engine_speed_radps)
+        loss = willans.loss_pressure_pa(self.gas_exchange_loss_pa, self.friction_k1_pa, self.friction_k2,
+                                        self.friction_k3_s2pm2, self.friction_k4_m, self.boost_pressure_ratio,
+                                        stroke, bore, self.engine_speed_radps)                 # eq. 3-34, 3-35
         object.__setattr__(self, "displacement_m3", displacement)
         object.__setattr__(self, "bore_m", bore)
         object.__setattr__(self, "stroke_m", stroke)
-        object.__setattr__(self, "loss_pressure_pa", self.gas_exchange_loss_pa + friction)
+        object.__setattr__(self, "loss_pressure_pa", loss)
 
 
 @dataclass(frozen=True)

@@ -105,9 +105,9 @@ def driveline_arrays(pt: Powertrain, wheel: dict[str, np.ndarray]) -> dict[str, 
     on_shaft = braking & pt.manual & pt.connection.is_pto
     idle_running = braking & ~to_crank
     w_e = np.where(idle_running, idle, np.maximum(w_t, idle))
-    p_l = e.gas_exchange_loss_pa + willans.friction_pressure_pa(
-        e.friction_k1_pa, e.friction_k2, e.friction_k3_s2pm2, e.friction_k4_m, e.boost_pressure_ratio,
-        e.stroke_m, e.bore_m, w_e)  # type: ignore[arg-type]  # arithmetic only: the array passes through
+    p_l = willans.loss_pressure_pa(
+        e.gas_exchange_loss_pa, e.friction_k1_pa, e.friction_k2, e.friction_k3_s2pm2, e.friction_k4_m,
+        e.boost_pressure_ratio, e.stroke_m, e.bore_m, w_e)  # type: ignore[arg-type]  # the array passes through
     ratio = pt.connection.ratio
     gen_w, gen_p = pt.generator.envelope
     w_g, w_regen = ratio * w_e, ratio * w_t

@@ -66,11 +66,11 @@ class EngineParams:
     idle_fuel_rate_lph: float = param(0.606, lo=0.0, lo_open=True, hi=20.0, doc="measured idle fuel rate [l/h]")
     willans_e: float = param(0.40, lo=0.1, hi=0.6, doc="Willans indicated efficiency e [-]")
     gas_exchange_loss_pa: float = param(5.0e4, lo=0.0, hi=3e5, doc="pumping loss p_LG [Pa]")
-    friction_k1_pa: float = param(1.44e5, lo=0.0, doc="friction coefficient k1 of eq. 3-35 [Pa]")
-    friction_k2: float = param(0.46, lo=0.0, doc="friction coefficient k2 [-]")
-    friction_k3_s2pm2: float = param(9.1e-4, lo=0.0, doc="friction coefficient k3 [s2/m2]")
-    friction_k4_m: float = param(0.075, lo=0.0, doc="friction coefficient k4 [m]")
-    boost_pressure_ratio: float = param(1.0, lo=1.0, hi=5.0, doc="Pi_max of eq. 3-35 [-]")
+    friction_k1_pa: float = willans.friction_k1_field()
+    friction_k2: float = willans.friction_k2_field()
+    friction_k3_s2pm2: float = willans.friction_k3_field()
+    friction_k4_m: float = willans.friction_k4_field()
+    boost_pressure_ratio: float = willans.boost_pressure_ratio_field()
     lower_heating_value_jpkg: float = param(43.0e6, lo=1e7, hi=6e7, doc="fuel H_L [J/kg]")
     fuel_density_kgpl: float = param(0.745, lo=0.5, hi=1.0, doc="fuel density [kg/l]")
     co2_per_fuel_kgpkg: float = param(3.15, lo=2.0, hi=4.0, doc="CO2 per kg of fuel burnt [kg/kg]")
@@ -117,7 +117,8 @@ def friction_pressure_pa(p: EngineParams, speed_radps: float) -> float:
 
 def loss_pressure_pa(p: EngineParams, speed_radps: float) -> float:
     """p_L = p_LG + p_LF (3-34)."""
-    return p.gas_exchange_loss_pa + friction_pressure_pa(p, speed_radps)
+    return willans.loss_pressure_pa(p.gas_exchange_loss_pa, p.friction_k1_pa, p.friction_k2, p.friction_k3_s2pm2,
+                                    p.friction_k4_m, p.boost_pressure_ratio, p.stroke_m, p.bore_m, speed_radps)
 
 
 def loss_torque_nm(p: EngineParams, speed_radps: float) -> float:
