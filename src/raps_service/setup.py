@@ -7,8 +7,8 @@ from setuptools import setup
 package_name = 'raps_service'
 # The models of the backward-looking engine and its step loop (the nodes, the KPIs and the numpy parts stay
 # interpreted).
-COMPILED = ['signals', 'vehicle_body', 'driveline', 'connection', 'generator', 'willans_engine', 'powertrain',
-            'supervisor', 'day_loop']
+COMPILED = ['service_signals', 'vehicle_body', 'driveline', 'connection', 'generator', 'willans_engine',
+            'powertrain', 'service_supervisor', 'day_loop']
 
 
 # mypyc build of the model modules, shared with the APLA100-E's packages; colcon runs setup.py here.
@@ -41,6 +41,8 @@ setup(
     entry_points={
         'console_scripts': [
             'cycle_vehicle_node = raps_service.cycle_vehicle_node:main',
+            'live_supervisor_node = raps_service.live_supervisor_node:main',
+            'live_vehicle_node = raps_service.live_vehicle_node:main',
             'powertrain_node = raps_service.powertrain_node:main',
             'service_supervisor_node = raps_service.service_supervisor_node:main',
         ],

@@ -122,10 +122,10 @@ def driveline_arrays(pt: Powertrain, wheel: dict[str, np.ndarray]) -> dict[str, 
     return {name: np.asarray(columns[name], dtype=float) for name in DRIVELINE_COLUMNS}
 
 
-def supervisor_facts(body: VehicleBody, day: DaySchedule, regen_min_speed_mps: float
-                     ) -> tuple[list[bool], list[bool], list[bool], list[float], list[bool]]:
+def supervisor_facts(body: VehicleBody, day: DaySchedule
+                     ) -> tuple[list[bool], list[bool], list[bool], list[float], list[float]]:
     """Supervisor.interval_facts of intervals 0 .. N-1 as lists (moving, braking, at a work site, load),
-    and whether V_Des exceeds the regeneration threshold."""
+    and V_Des (ServiceDay.interval)."""
     wheel = wheel_arrays(body, day)
     n = day.steps
     v, a = wheel["speed_mps"][:n], wheel["accel_mps2"][:n]
@@ -133,4 +133,4 @@ def supervisor_facts(body: VehicleBody, day: DaySchedule, regen_min_speed_mps: f
     braking = moving & (wheel["wheel_torque_nm"][:n] < 0.0)
     work_site = np.asarray(day.kind)[:n] == KIND_WORK_SITE
     return (moving.tolist(), braking.tolist(), work_site.tolist(),
-            np.asarray(day.aux_power_w, dtype=float)[:n].tolist(), (v > regen_min_speed_mps).tolist())
+            np.asarray(day.aux_power_w, dtype=float)[:n].tolist(), v.tolist())

@@ -3,8 +3,8 @@
 raps_service.day_sim builds the components and the cycle's part of every interval (raps_service.cycle_arrays,
 for the whole day at once); what is left here depends on the pack and the rules: the supervisor's decision,
 the powertrain's account of the interval under it (Powertrain.account_interval) and the BMS (raps_bms, its
-group linked, so the call is native). The step is raps_service.engine's Jacobi lockstep: every output at t_k
-from the others' outputs at t_k-1.
+group linked, so the call is native). The step is raps_service.service_engine's Jacobi lockstep: every
+output at t_k from the others' outputs at t_k-1.
 
 The cycle's part comes as one float64 row per interval (cycle_arrays.DRIVELINE_COLUMNS, little-endian) and is
 read with ``librt.strings.read_f64_le``; the recorded signals go the same way into a byte buffer each (the
@@ -20,8 +20,8 @@ from librt.strings import BytesWriter, read_f64_le, write_f64_le
 from raps_bms.bms import Bms, BmsState
 from raps_core.signals import DriveState, PackState, PowerFlow
 from raps_service.powertrain import Driveline, EngineTerms, GeneratorTerms, Powertrain
-from raps_service.signals import PowertrainState, RapsCommand
-from raps_service.supervisor import Supervisor
+from raps_service.service_signals import PowertrainState, RapsCommand
+from raps_service.service_supervisor import Supervisor
 
 NAN: Final = float("nan")
 # The float64 values of one interval's row (cycle_arrays.DRIVELINE_COLUMNS).

@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 import raps_service
-from raps_service.config import build_body, build_powertrain, load_config
+from raps_service.service_config import build_body, build_powertrain, load_config
 from raps_service.cycle_arrays import DRIVELINE_COLUMNS, driveline_arrays, wheel_arrays
 from raps_service.day_sim import simulate
 from raps_service.service_day import build_day
@@ -75,7 +75,7 @@ _CHILD = """
 import json, sys
 import numpy as np
 import raps_service.day_loop as loop
-from raps_service.config import load_config
+from raps_service.service_config import load_config
 from raps_service.day_sim import simulate
 assert loop.__file__.endswith(".py"), loop.__file__
 cfg = load_config(sys.argv[1], json.loads(sys.argv[2]))

@@ -1,7 +1,7 @@
 """`raps run`: run one mission with the node graph (default) or the in-process engine.
 
 A thin dispatcher: it owns the command-line flags; ``raps_bringup.graph.orchestrator.main(args)`` (graph) and
-``raps_bringup.run.engine.main(args)`` (inprocess) do the work and return the exit status. Only the graph
+``raps_bringup.run.inprocess_engine.main(args)`` (inprocess) do the work and return the exit status. Only the graph
 run imports rclpy, so an in-process run never loads it.
 """
 
@@ -14,7 +14,7 @@ import os
 
 from raps_bringup import CommandError
 from raps_bringup.dds import domain_lease
-from raps_bringup.run import engine
+from raps_bringup.run import inprocess_engine
 from raps_bringup.graph import orchestrator
 from raps_bringup.run import overrides
 from raps_bringup.run.arguments import positive_int
@@ -24,7 +24,7 @@ from raps_core.parameters import STEP_S_RANGE
 
 ENGINES = {
     'graph': orchestrator,
-    'inprocess': engine,
+    'inprocess': inprocess_engine,
 }
 
 
@@ -152,8 +152,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     overrides.add_arguments(parser)
     parser.add_argument('--vehicle', choices=sorted(graph.GRAPHS), default='apla100e',
                         help='vehicle configuration: the APLA100-E (seed 002) or a seed-000 service '
-                             'vehicle, whose day is its configuration\'s (no --mission) '
-                             '(default: %(default)s)')
+                             'vehicle, whose day is its configuration\'s (no --mission); with --live a '
+                             'service vehicle drives, works and charges as its tasks say '
+                             '(raps_bringup.graph.service_live) (default: %(default)s)')
     parser.add_argument('--config', metavar='FILE', default=None,
                         help='vehicle parameter file (default: raps_bringup/config/apla100e.yaml)')
     parser.add_argument('--domain-id', type=domain_id, default=None, metavar='N|auto',
@@ -180,10 +181,14 @@ def main(namespace: argparse.Namespace) -> int:
     if args.cpus is not None:
         os.sched_setaffinity(0, args.cpus)
     if args.live or args.fleet is not None:
+        from raps_bringup.graph import service_live
+        if service_live.wanted(args):
+            # Seed-000 service vehicles kept up for a fleet stack (raps_bringup.graph.service_live).
+            return int(service_live.main(args))
         # Vehicles that may differ, kept up for a fleet stack (raps_bringup.graph.live).
         if args.engine != 'graph' or args.vehicle != 'apla100e':
             raise CommandError('--live and --fleet run the APLA100-E node graph: leave out --engine '
-                               'inprocess and --vehicle (a fleet file names each vehicle\'s configuration)')
+                               'inprocess (a fleet file names each vehicle\'s configuration)')
         from raps_bringup.graph import live
         return int(live.main(args))
     if args.rate is not None or args.vda5050 is not None:
