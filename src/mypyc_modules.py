@@ -130,10 +130,19 @@ def compiled_modules(package, modules, links=()):
     for other, other_modules in reversed([SIGNALS_GROUP, *links]):
         if other != package:
             groups.insert(0, (_signal_sources(other, other_modules), other))
-    cache = _fresh_cache(os.path.join(target, 'mypy_cache'), [path for paths, _ in groups for path in paths])
+    sources = [path for paths, _ in groups for path in paths]
+    cache = _fresh_cache(os.path.join(target, 'mypy_cache'), sources)
     # --ignore-missing-imports: PyYAML has no type information (its import is typed Any).
-    extensions = mypycify(['--ignore-missing-imports', '--cache-dir', cache]
-                          + [path for paths, _ in groups for path in paths],
-                          target_dir=target, separate=groups)
+    options = ['--ignore-missing-imports', '--cache-dir', cache] + sources
+    try:
+        extensions = mypycify(options, target_dir=target, separate=groups)
+    except ValueError as err:
+        # The same incremental-build failure as in _fresh_cache, after a change in a module the sources
+        # import but do not compile (raps_core.willans for the genset): build once more from no cache.
+        print(f'{package}: mypyc failed from its cache ({err!r}); building again without it', file=sys.stderr)
+        import shutil
+        shutil.rmtree(cache, ignore_errors=True)
+        cache = _fresh_cache(cache, sources)
+        extensions = mypycify(options, target_dir=target, separate=groups)
     # Only this package's group is built here; a linked group is its own package's, installed there.
     return [ext for ext in extensions if ext.name.split('.')[0].split('__mypyc')[0] == package]
