@@ -47,6 +47,7 @@ from dataclasses import dataclass
 from typing import Final
 
 from raps_bms.battery_pack import BatteryPack
+from raps_bms.soc_covariance import kalman_gain, propagate
 from raps_bms.soc_grid import grid_update
 
 SOC_PROBE: Final = 1e-4
@@ -284,17 +285,7 @@ class SocEstimator:
         g, b = self.pack.filter_gains(dt_s)
         # P = F P Fᵀ + Q with F = I + k_q e_SOC e_bᵀ: SOC moves by +k_q per ampere of bias, since it is
         # subtracted. Row SOC first (P_0j += k_q P_1j), then column SOC (P_00 += k_q P_01, updated).
-        # Written out over the upper triangle (:data:`_IDX`), unboxed under mypyc: c0 .. c4 is row SOC,
-        # c1, c5 .. c8 row b, the diagonal c0, c5, c9, c12, c14.
-        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = state.covariance
-        c0 += k_q * c1
-        c1 += k_q * c5
-        c2 += k_q * c6
-        c3 += k_q * c7
-        c4 += k_q * c8
-        c0 += k_q * c1
-        n0, n1, n2, n3, n4 = noise
-        covariance = (c0 + n0, c1, c2, c3, c4, c5 + n1, c6, c7, c8, c9 + n2, c10, c11, c12 + n3, c13, c14 + n4)
+        covariance = propagate(state.covariance, k_q, noise)
         soc = state.soc - (current_measured_a - state.bias_a) * k_q
         # The filter's i* from the measured current: F (low-passed i_m) minus w b, w the low-passed unit
         # step since the start, so that a change of the offset estimate moves all of i* it explains.
@@ -356,24 +347,8 @@ class SocEstimator:
         if r_meas - self._r_meas > NONLINEAR_SHARE * self._r_meas:
             return self._update_on_grid(state, current_measured_a, voltage_measured_v)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
-        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S. Written out over the upper triangle
-        # (:data:`_IDX`), the sums in index order as loops would add them: unboxed under mypyc, ~4 times faster.
-        j0, j1, j2, j3, j4 = jacobian
-        c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = cov
-        u0 = 0.0 + c0 * j0 + c1 * j1 + c2 * j2 + c3 * j3 + c4 * j4
-        u1 = 0.0 + c1 * j0 + c5 * j1 + c6 * j2 + c7 * j3 + c8 * j4
-        u2 = 0.0 + c2 * j0 + c6 * j1 + c9 * j2 + c10 * j3 + c11 * j4
-        u3 = 0.0 + c3 * j0 + c7 * j1 + c10 * j2 + c12 * j3 + c13 * j4
-        u4 = 0.0 + c4 * j0 + c8 * j1 + c11 * j2 + c13 * j3 + c14 * j4
-        s = r_meas + j0 * u0 + j1 * u1 + j2 * u2 + j3 * u3 + j4 * u4
+        u, s, covariance = kalman_gain(cov, jacobian, r_meas)
         innovation = (voltage_measured_v - (h_mean + offset - r_err * current)) / s
-        k0, k1, k2, k3, k4 = u0 / s, u1 / s, u2 / s, u3 / s, u4 / s
-        covariance = (c0 - k0 * u0, c1 - k0 * u1, c2 - k0 * u2, c3 - k0 * u3, c4 - k0 * u4,
-                      c5 - k1 * u1, c6 - k1 * u2, c7 - k1 * u3, c8 - k1 * u4,
-                      c9 - k2 * u2, c10 - k2 * u3, c11 - k2 * u4,
-                      c12 - k3 * u3, c13 - k3 * u4,
-                      c14 - k4 * u4)
-        u = (u0, u1, u2, u3, u4)
         new_soc = soc_pred + u[0] * innovation
         new_soc = 0.0 if new_soc < 0.0 else (1.0 if new_soc > 1.0 else new_soc)
         new_bias = bias + u[1] * innovation
