@@ -29,6 +29,7 @@ from raps_core import graph
 NODE_FLAG = "--node"
 EXIT_BAD_PARAMETER = 2
 EXIT_USAGE = 64   # sysexits EX_USAGE
+PROFILE_ENV = "RAPS_CPROFILE_DIR"
 
 
 class UsageError(ValueError):
@@ -91,6 +92,23 @@ def node_factories(groups: Sequence[tuple[str, list[str]]]) -> list[tuple[str, C
     return factories
 
 
+def profiled(function: Callable[..., int], *args: Any) -> int:
+    """``function(*args)``, under cProfile when ``PROFILE_ENV`` names a folder: the statistics go to
+    ``<folder>/raps_container_<pid>.prof`` (where a container's CPU goes: ``python -m pstats FILE``).
+    The clock is the spinning thread's CPU time: a wait (the executor idle, a blocked write) costs nothing."""
+    import os
+    import time
+    folder = os.environ.get(PROFILE_ENV, "")
+    if not folder:
+        return function(*args)
+    import cProfile
+    profile = cProfile.Profile(time.thread_time)
+    try:
+        return profile.runcall(function, *args)
+    finally:
+        profile.dump_stats(os.path.join(folder, f"raps_container_{os.getpid()}.prof"))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the nodes of the command line in this process until SIGINT/SIGTERM (or the parent's death)."""
     import rclpy
@@ -119,7 +137,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             return EXIT_USAGE
         rclpy.logging.get_logger("raps_container").info(
             f"{len(nodes)} node(s) on one executor: {', '.join(names)}")
-        return spin(*nodes)
+        return profiled(spin, *nodes)
     finally:
         for node in nodes:
             node.destroy_node()

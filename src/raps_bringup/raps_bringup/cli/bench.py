@@ -24,12 +24,14 @@ from raps_bringup.run import overrides
 from raps_bringup.graph.graph_config import DEFAULT_WINDOW
 from raps_bringup.cli import bench_goals
 from raps_bringup.cli.run_cmd import cpu_list, step_seconds
+from raps_bringup.run.arguments import positive_int
 from raps_bringup.run.options import RunOptions
 
 
 # service: the backward-looking engine on a UDDS service day; study: Dask against a process pool;
 # fleet: vehicles held at real time and memory per vehicle, per process mode.
 PARTS = ("inprocess", "graph", "bag", "service", "study", "fleet")
+FLEET_LAYOUTS = ("process", "composed", "one_process", "grouped", "live_grouped")
 
 
 def _fleet_sizes(text: str) -> tuple[int, ...]:
@@ -44,9 +46,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="run only these parts (repeatable; default: all)")
     parser.add_argument("--fleet-sizes", type=_fleet_sizes, default=None, metavar="N[,N...]",
                         help="the fleet part: just these sizes, a line per size and layout")
-    parser.add_argument("--fleet-layout", choices=("process", "composed", "one_process"), action="append", default=None,
+    parser.add_argument("--fleet-layout", choices=FLEET_LAYOUTS, action="append", default=None,
                         help="the fleet part: only this layout (repeatable; default: process and composed): a process "
-                             "per node, per vehicle (--composed vehicle), or one for all (--composed all)")
+                             "per node, per vehicle (--composed vehicle), one for all (--composed all), "
+                             "--fleet-containers processes (--composed N), or those through raps run --live "
+                             "with a task server and a VDA 5050 bridge per vehicle (live_grouped)")
+    parser.add_argument("--fleet-containers", type=positive_int, default=2, metavar="N",
+                        help="the grouped layouts: this many containers (default: %(default)s)")
+    parser.add_argument("--fleet-step-s", type=step_seconds, default=None, metavar="DT",
+                        help="the fleet part: this step [s] (default: the configuration's, 0.1)")
     parser.add_argument("--json", action="store_true", help="print the figures as one JSON line last")
     parser.add_argument("--cpus", type=cpu_list, default=None,
                         help="run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is placed "
@@ -157,11 +165,13 @@ def main(args: argparse.Namespace) -> int:
                                   study_bench.benchmark)
     if "fleet" in parts:
         from raps_bringup.cli import fleet_bench
-        modes = {"process": None, "composed": "vehicle", "one_process": "all"}
+        groups = str(args.fleet_containers)
+        modes = {"process": None, "composed": "vehicle", "one_process": "all", "grouped": groups,
+                 "live_grouped": (groups, "live")}
         layouts = [modes[name] for name in (args.fleet_layout or ("process", "composed"))]
         sizes = {layout: args.fleet_sizes or fleet_bench.SIZES.get(layout, (1, 10, 25, 50)) for layout in layouts}
         results["fleet"] = _timed("fleet at real time: process per node and composed", lambda: fleet_bench.benchmark(
-            sizes, every_size=args.fleet_sizes is not None))
+            sizes, every_size=args.fleet_sizes is not None, step_s=args.fleet_step_s))
     for part, figures in results.items():
         print(f"{part}:")
         for key, value in figures.items():

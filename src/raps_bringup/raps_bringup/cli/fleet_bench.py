@@ -7,12 +7,22 @@ pacing live mode uses). A size is held at real time when stepping took at most `
 processes that share them, so libraries are not counted once per process) of the node processes and
 of this process, sampled while the vehicles step; per vehicle is the growth from the smallest fleet to
 the largest, divided by the vehicles added.
+
+Grouped (``composed`` a number N, the layout for a large fleet): N containers, each with its vehicles'
+lockstep nodes on one executor. Live grouped: the same through ``raps run --live``'s configuration,
+every vehicle with its task server and VDA 5050 bridge (N task_server_host processes beside the
+containers, the bridges on a mosquitto the bench starts on a free localhost port), ``max_steps``
+ending the run after the mission's duration.
 """
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import os
+import shutil
+import socket
+import subprocess
 import tempfile
 import threading
 import time
@@ -35,6 +45,8 @@ REAL_TIME_MARGIN = 1.05
 # start on the busy 2-core machine.
 START_S_PER_VEHICLE = 4.0
 SAMPLE_PERIOD_S = 0.5
+# The live layout's run [s simulated]: the mission's length, so both layouts pace the same stretch.
+LIVE_SIM_S = 23.3
 
 
 def pss_kib(pid: int) -> int:
@@ -95,15 +107,55 @@ class PeakMemory:
                 self.peak_mib, self.processes = total, len(pids)
 
 
-def one_fleet(vehicles: int, composed: str | None, out_dir: Path) -> dict[str, Any]:
-    """One real-time run of ``vehicles`` vehicles; its pacing and peak memory."""
-    from raps_bringup.graph import graph_run
+class Broker:
+    """An anonymous mosquitto on a free localhost port for the live layout's bridges (``url``)."""
+
+    def __enter__(self) -> "Broker":
+        binary = shutil.which("mosquitto") or "/usr/sbin/mosquitto"
+        with socket.socket() as probe:
+            probe.bind(("127.0.0.1", 0))
+            port = probe.getsockname()[1]
+        self.process = subprocess.Popen([binary, "-p", str(port)], stdout=subprocess.DEVNULL,
+                                        stderr=subprocess.DEVNULL)
+        self.url = f"mqtt://127.0.0.1:{port}"
+        deadline = time.monotonic() + 5.0
+        while time.monotonic() < deadline:
+            try:
+                socket.create_connection(("127.0.0.1", port), timeout=0.5).close()
+                return self
+            except OSError:
+                time.sleep(0.05)
+        self.__exit__()
+        raise RuntimeError(f"mosquitto ({binary}) did not listen on port {port} within 5 s")
+
+    def __exit__(self, *exc: Any) -> None:
+        self.process.terminate()
+        self.process.wait(timeout=5.0)
+
+
+def _config(vehicles: int, composed: str | None, out_dir: Path, live: bool, step_s: float | None,
+            broker_url: str) -> Any:
+    from raps_bringup.graph import live as live_mode
     from raps_bringup.graph import orchestrator
+    out_dir.mkdir(parents=True, exist_ok=True)
     mission = out_dir / "fleet_bench.yaml"
     mission.write_text(MISSION)
+    run_dir = out_dir / f"run_{vehicles}_{composed or 'process'}{'_live' if live else ''}"
     args = RunOptions(mission=str(mission), vehicles=vehicles, realtime=True, reliable=True, domain_id=-1,
-                      composed=composed)
-    cfg, _ = orchestrator.config_from_args(args, out_dir / f"run_{vehicles}_{composed or 'process'}")
+                      composed=composed, step_s=step_s, live=live, vda5050=broker_url or None)
+    if not live:
+        return orchestrator.config_from_args(args, run_dir)[0]
+    run_dir.mkdir(parents=True)
+    cfg = live_mode.config_for(args, live_mode.vehicles_of(args), run_dir)
+    # A live run has no end of its own: it ends after the mission's steps, as the other layouts do.
+    return dataclasses.replace(cfg, max_steps=int(round(LIVE_SIM_S / cfg.step_s)))
+
+
+def one_fleet(vehicles: int, composed: str | None, out_dir: Path, *, live: bool = False,
+              step_s: float | None = None, broker_url: str = "") -> dict[str, Any]:
+    """One real-time run of ``vehicles`` vehicles; its pacing and peak memory."""
+    from raps_bringup.graph import graph_run
+    cfg = _config(vehicles, composed, out_dir, live, step_s, broker_url)
     # The start of a large fleet is its own figure (startup_s): the gate waits long enough to measure the pacing.
     cfg = dataclasses.replace(cfg, start_timeout_s=max(cfg.start_timeout_s, START_S_PER_VEHICLE * vehicles))
     with PeakMemory() as memory:
@@ -111,10 +163,11 @@ def one_fleet(vehicles: int, composed: str | None, out_dir: Path) -> dict[str, A
     steps = result.steps_committed - 1
     sim = steps * cfg.step_s
     stepping = result.phases_s.get("stepping_s", result.wall_time_s)
-    return {"vehicles": vehicles, "finished": result.status == "finished", "status": result.status,
+    ended = result.status in (("finished", "max_steps") if live else ("finished",))
+    return {"vehicles": vehicles, "finished": ended, "status": result.status,
             "message": result.message[:300], "sim_time_s": sim,
             "stepping_s": stepping, "real_time_factor": sim / stepping if stepping > 0 else float("nan"),
-            "held": result.status == "finished" and stepping <= REAL_TIME_MARGIN * sim,
+            "held": ended and stepping <= REAL_TIME_MARGIN * sim, "step_s": cfg.step_s,
             "peak_pss_mib": memory.peak_mib, "processes": memory.processes,
             "startup_s": result.startup_s}
 
@@ -137,21 +190,34 @@ def fleet_sizes(text: str) -> tuple[int, ...]:
 
 def row(layout: str, run: dict[str, Any]) -> str:
     """One printed line per size and layout (``raps bench --only fleet``)."""
-    return (f"fleet {layout:16s} vehicles {run['vehicles']:4d}  held {str(run['held']):5s}  real_time_factor "
+    return (f"fleet {layout:18s} step_s {run['step_s']:g}  vehicles {run['vehicles']:4d}  held {str(run['held']):5s}  real_time_factor "
             f"{run['real_time_factor']:.3f}  peak_pss_mib {run['peak_pss_mib']:.0f}  startup_s {run['startup_s']:.1f}")
 
 
-def benchmark(sizes: dict[str | None, Sequence[int]] | None = None, *, every_size: bool = False) -> dict[str, Any]:
-    """Per mode: the largest size held at real time, memory per vehicle, and every run's figures.
+def layout_name(mode: str | None, live: bool = False) -> str:
+    base = {None: "process_per_node", "vehicle": "composed", "all": "one_process"}.get(mode, f"grouped_{mode}")
+    return f"live_{base}" if live else base
 
-    A mode stops at its first size not held, unless ``every_size`` (sizes given on the command line)."""
+
+def benchmark(sizes: dict[Any, Sequence[int]] | None = None, *, every_size: bool = False,
+              step_s: float | None = None) -> dict[str, Any]:
+    """Per layout: the largest size held at real time, memory per vehicle, and every run's figures.
+
+    A layout is a ``composed`` mode, or ``(mode, "live")`` to run it as ``raps run --live`` with task
+    servers and VDA 5050 bridges. A layout stops at its first size not held, unless ``every_size``
+    (sizes given on the command line)."""
     figures: dict[str, Any] = {}
-    with tempfile.TemporaryDirectory(prefix="raps-bench-fleet-") as tmp:
-        for mode, counts in (sizes or SIZES).items():
-            name = {None: "process_per_node", "vehicle": "composed", "all": "one_process"}[mode]
+    layouts = [(key if isinstance(key, tuple) else (key, ""), counts) for key, counts in (sizes or SIZES).items()]
+    any_live = any(kind == "live" for (_, kind), _ in layouts)
+    with tempfile.TemporaryDirectory(prefix="raps-bench-fleet-") as tmp, \
+            (Broker() if any_live else contextlib.nullcontext()) as broker:
+        for n_layout, ((mode, kind), counts) in enumerate(layouts):
+            is_live = kind == "live"
+            name = layout_name(mode, is_live)
             runs = []
             for n in counts:
-                run = one_fleet(n, mode, Path(tmp))
+                run = one_fleet(n, mode, Path(tmp) / str(n_layout), live=is_live, step_s=step_s,
+                                broker_url=broker.url if is_live else "")
                 runs.append(run)
                 print(row(name, run), flush=True)
                 if not run["held"] and not every_size:

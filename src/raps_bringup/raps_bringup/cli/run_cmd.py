@@ -83,6 +83,18 @@ def _rate(text: str) -> float:
     return value
 
 
+def composed_mode(text: str) -> str:
+    """``--composed vehicle|all|N``."""
+    from raps_bringup.graph.graph_config import composed_containers
+    if text in ("vehicle", "all"):
+        return text
+    try:
+        composed_containers(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"must be vehicle, all or a process count: {err}") from None
+    return text
+
+
 def _broker_url(text: str) -> str:
     """``--vda5050``: ``mqtt://HOST:PORT`` or ``mqtts://USER@HOST:PORT?password_file=...`` (raps_fleet.mqtt_settings)."""
     from raps_fleet.mqtt_settings import parse_broker_url
@@ -123,10 +135,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is '
                              'placed on them (default: all the CPUs this process may use; '
                              'placement.cpu_placement)')
-    parser.add_argument('--composed', nargs='?', const='vehicle', choices=('vehicle', 'all'), default=None,
+    parser.add_argument('--composed', nargs='?', const='vehicle', type=composed_mode, default=None,
                         help='run the nodes composed, several in one process on one executor (raps_container, '
                              'as a ROS 2 component container does): one process per vehicle (vehicle, the '
-                             'default of the flag) or one for all; same results, a fraction of the memory '
+                             'default of the flag), one for all (all), or N processes with the vehicles dealt '
+                             'out among them (a number); same results, a fraction of the memory '
                              '(default: one process per node)')
     parser.add_argument('--live', action='store_true',
                         help='keep the graph up in real time (times --rate) for a fleet stack: reliable '

@@ -54,8 +54,25 @@ MAX_FOREIGN_DISCOVERY_S = 60.0
 STALL_TIMEOUT_S = 20.0
 DRAIN_TIMEOUT_S = 2.0
 DEFAULT_WINDOW = 64
-# None: a process per node; "vehicle": a raps_container per vehicle; "all": one for every node.
+# None: a process per node; "vehicle": a raps_container per vehicle; "all": one for every node; or
+# a number N (as text, "2".."MAX_CONTAINERS"): N raps_containers, the vehicles dealt out among them
+# (graph_processes.vehicle_groups).
 COMPOSED_MODES = (None, "vehicle", "all")
+MAX_CONTAINERS = 64
+
+
+def composed_containers(composed: str | None) -> int | None:
+    """The container count of a numbered ``composed`` ("4" -> 4), else None; ValueError outside 1..MAX_CONTAINERS."""
+    if composed is None or composed in COMPOSED_MODES:
+        return None
+    try:
+        count = int(composed)
+    except ValueError:
+        raise ValueError(f"composed = {composed!r} is not one of {COMPOSED_MODES} nor a container count "
+                         f"1..{MAX_CONTAINERS}") from None
+    if not 1 <= count <= MAX_CONTAINERS:
+        raise ValueError(f"composed = {composed!r}: a container count must be in 1..{MAX_CONTAINERS}")
+    return count
 MAX_WINDOW = graph.MAX_WINDOW
 # The fastest multiple of real time a paced run may ask for (beyond it the clock just runs flat out).
 MAX_RATE = 1000.0
@@ -138,8 +155,7 @@ class GraphConfig:
             raise ValueError(f"window = {self.window} is outside the allowed range [1, {MAX_WINDOW}]")
         if len(set(self.namespaces)) != len(self.namespaces):
             raise ValueError(f"namespaces must be distinct, got {self.namespaces}")
-        if self.composed not in COMPOSED_MODES:
-            raise ValueError(f"composed = {self.composed!r} is not one of {COMPOSED_MODES}")
+        composed_containers(self.composed)
         if not (math.isfinite(self.rate) and 0.0 < self.rate <= MAX_RATE):
             raise ValueError(f"rate = {self.rate!r} is outside the allowed range (0, {MAX_RATE:g}]")
         if self.live and not self.realtime:

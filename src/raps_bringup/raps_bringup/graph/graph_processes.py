@@ -1,5 +1,5 @@
-"""The processes of a graph run: a process per node, or composed (one ``raps_container`` per vehicle or
-one for all), and the side nodes of live mode (each vehicle's task server).
+"""The processes of a graph run: a process per node, or composed (one ``raps_container`` per vehicle,
+one for all, or N containers with the vehicles dealt out among them), and the side nodes of live mode (each vehicle's task server).
 
 Every lockstep node gets its vehicle's parameter file (``GraphConfig.params_file``, or the vehicle's own
 in ``GraphConfig.vehicle_params_files``) and ``-p`` overrides: the run's values (step, QoS choice),
@@ -16,13 +16,19 @@ from raps_bringup.graph.processes import (CONTAINER, NodeProcess, container_argu
                                     ros_value)
 from raps_core.graph import NodeSpec
 
-from raps_bringup.graph.graph_config import GraphConfig, SideNode
+from raps_bringup.graph.graph_config import GraphConfig, SideNode, composed_containers
 
 
 def process_count(n_vehicles: int, n_nodes: int, composed: str | None, n_side: int = 0) -> int:
-    """How many node processes (DDS participants) a run starts, by ``composed`` mode."""
+    """How many node processes (DDS participants) a run starts, by ``composed`` mode (with N containers,
+    the side nodes share one task_server_host per container)."""
+    containers = composed_containers(composed)
+    if containers is not None and n_side:
+        n_side = min(containers, max(n_vehicles, 1))
     if composed == "vehicle":
         lockstep = n_vehicles
+    elif containers is not None:
+        lockstep = min(containers, max(n_vehicles, 1))
     elif composed == "all":
         lockstep = 1
     else:
@@ -65,16 +71,34 @@ def node_processes(cfg: GraphConfig, env: dict[str, str] | None = None) -> list[
     return processes + side_processes(cfg, env)
 
 
+def vehicle_groups(namespaces: Sequence[str], containers: int) -> list[tuple[str, ...]]:
+    """The vehicles of each of ``containers`` containers: consecutive runs, sizes differing by one at most
+    (no container left empty)."""
+    count = max(1, min(containers, len(namespaces)))
+    size, extra = divmod(len(namespaces), count)
+    groups, start = [], 0
+    for i in range(count):
+        end = start + size + (1 if i < extra else 0)
+        groups.append(tuple(namespaces[start:end]))
+        start = end
+    return groups
+
+
 def _container_processes(cfg: GraphConfig, env: dict[str, str] | None) -> list[NodeProcess]:
-    groups = ([(ns, (ns,)) for ns in cfg.namespaces] if cfg.composed == "vehicle"
-              else [("", tuple(cfg.namespaces))])
+    containers = composed_containers(cfg.composed)
+    if cfg.composed == "vehicle":
+        groups = [(ns, (ns,)) for ns in cfg.namespaces]
+    elif containers is not None:
+        groups = [(f"group{i}", g) for i, g in enumerate(vehicle_groups(cfg.namespaces, containers))]
+    else:
+        groups = [("", tuple(cfg.namespaces))]
     processes = []
     for label_ns, namespaces in groups:
         nodes = [(ns, spec) for ns in namespaces for spec in cfg.nodes]
         command = node_command(CONTAINER) + container_arguments(
             [(spec.name, ros_arguments(ns, params_file_of(cfg, ns), node_parameters(cfg, spec, ns)))
              for ns, spec in nodes])
-        name = log_name(label_ns) if cfg.composed == "vehicle" else "all"
+        name = log_name(label_ns) if label_ns else "all"
         processes.append(NodeProcess(CONTAINER, label_ns, command,
                                      cfg.log_dir / f"{name}_{CONTAINER.name}.log", env=env))
     return processes
@@ -92,10 +116,30 @@ def side_arguments(side: SideNode) -> list[str]:
     return args
 
 
+# The process that holds several vehicles' task servers (raps_fleet.task_server_host).
+TASK_SERVER_HOST = NodeSpec("task_server_host", "raps_fleet", "task_server_host", "raps_fleet.task_server_host")
+
+
 def side_processes(cfg: GraphConfig, env: dict[str, str] | None = None) -> list[NodeProcess]:
-    return [NodeProcess(side.spec, side.namespace, node_command(side.spec) + side_arguments(side),
-                        cfg.log_dir / f"{log_name(side.namespace)}_{side.spec.name}.log", env=env)
-            for side in cfg.side_nodes]
+    """A process per side node; with N containers (``composed`` a number) the task servers of each
+    container's vehicles share one task_server_host beside it."""
+    containers = composed_containers(cfg.composed)
+    hosted = [side for side in cfg.side_nodes if side.spec.name == "task_server"] if containers else []
+    alone = [side for side in cfg.side_nodes if side not in hosted]
+    processes = [NodeProcess(side.spec, side.namespace, node_command(side.spec) + side_arguments(side),
+                             cfg.log_dir / f"{log_name(side.namespace)}_{side.spec.name}.log", env=env)
+                 for side in alone]
+    if hosted:
+        by_namespace = {side.namespace: side for side in hosted}
+        for i, group in enumerate(vehicle_groups(cfg.namespaces, containers or 1)):
+            sides = [by_namespace[ns] for ns in group if ns in by_namespace]
+            if not sides:
+                continue
+            command = node_command(TASK_SERVER_HOST) + [a for side in sides
+                                                        for a in ("--vehicle", *side_arguments(side))]
+            processes.append(NodeProcess(TASK_SERVER_HOST, f"group{i}", command,
+                                         cfg.log_dir / f"group{i}_{TASK_SERVER_HOST.name}.log", env=env))
+    return processes
 
 
 def composed_placement(n_vehicles: int, cpus: Sequence[int], composed: str
@@ -105,6 +149,9 @@ def composed_placement(n_vehicles: int, cpus: Sequence[int], composed: str
     vehicle's step loop), one container for all on every CPU but the recorder's."""
     cpus = sorted(cpus)
     recorder, loops = ({cpus[-1]}, cpus[:-1]) if len(cpus) >= 2 else (set(cpus), cpus)
+    containers = composed_containers(composed)
     if composed == "vehicle":
         return [[{loops[v % len(loops)]}] for v in range(n_vehicles)], recorder
+    if containers is not None:
+        return [[{loops[c % len(loops)]}] for c in range(min(containers, max(n_vehicles, 1)))], recorder
     return [[set(loops)]], recorder
