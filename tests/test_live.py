@@ -35,7 +35,7 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 
 from raps_bag import bag_reader  # noqa: E402
-from raps_fleet import vda5050  # noqa: E402
+from raps_fleet import sros2_policy, vda5050  # noqa: E402
 from raps_fleet.spinning import PoolExecutor, SpinThread  # noqa: E402
 
 # The raps_fleet tests' broker fixture and schema validation, reused (not a package: loaded by path).
@@ -47,6 +47,8 @@ mosquitto = fleet_fixtures.mosquitto
 
 TEST_INDEX = 70
 RATE = 10.0
+# The fleet token of both runs: goals without it are rejected (raps_bringup.graph.fleet_token).
+FLEET_TOKEN = "live-test-fleet-token"
 # v3 charges this much above its SOC (BMS estimate) when the task is sent: ~0.35 kWh, ~20 s at the depot.
 CHARGE_SOC = 0.005
 FLEET = """\
@@ -120,15 +122,17 @@ class Fleet:
         self.executor.add_node(self.node)
         self.spin = SpinThread(self.executor)
 
-    def send(self, vehicle: str, task_id: str, steps: list[TaskStep]) -> tuple[object, list]:
-        """(goal handle, feedback list) once the goal is accepted."""
+    def send(self, vehicle: str, task_id: str, steps: list[TaskStep], token: str = FLEET_TOKEN,
+             accepted: bool = True) -> tuple[object, list]:
+        """(goal handle, feedback list) once the goal is answered, accepted (or, with ``accepted`` false,
+        rejected)."""
         feedback: list = []
         client = self.clients[vehicle]
         assert client.wait_for_server(timeout_sec=30.0), f"no task action server of {vehicle}"
-        future = client.send_goal_async(Task.Goal(task_id=task_id, steps=steps),
+        future = client.send_goal_async(Task.Goal(task_id=task_id, steps=steps, fleet_token=token),
                                         feedback_callback=lambda msg: feedback.append(msg.feedback))
-        handle = wait_for(lambda: future.done() and future.result(), 30.0, f"{vehicle} to take {task_id}")
-        assert handle.accepted
+        handle = wait_for(lambda: future.done() and future.result(), 30.0, f"{vehicle} to answer {task_id}")
+        assert handle.accepted is accepted, (task_id, token)
         return handle, feedback
 
     def close(self) -> None:
@@ -137,6 +141,26 @@ class Fleet:
             client.destroy()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def ungranted(node, policy: str) -> list[tuple[str, str, str]]:
+    """(node, what, name) of every topic, service and action a node of the live graph uses that the
+    SROS2 policy (raps_fleet.sros2_policy) does not grant its profile in the vehicle enclave."""
+    missing = []
+    for name, ns in node.get_node_names_and_namespaces():
+        if name == node.get_name():
+            continue
+        uses = [("publish", t) for t, _ in node.get_publisher_names_and_types_by_node(name, ns)]
+        uses += [("subscribe", t) for t, _ in node.get_subscriber_names_and_types_by_node(name, ns)]
+        uses += [("reply", t) for t, _ in node.get_service_names_and_types_by_node(name, ns)]
+        uses += [("request", t) for t, _ in node.get_client_names_and_types_by_node(name, ns)]
+        for kind, topic in uses:
+            if "/_action/" in topic:       # an action's topics and services: the action, served or called
+                topic = topic.split("/_action/")[0]
+                kind = "execute" if kind in ("publish", "reply") else "call"
+            if not sros2_policy.grants(policy, sros2_policy.VEHICLE_ENCLAVE, name, kind, topic):
+                missing.append((f"{ns.rstrip('/')}/{name}", kind, topic))
+    return sorted(set(missing))
 
 
 def result_of(handle, timeout_s: float):
@@ -164,11 +188,19 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
     fleet_file.write_text(FLEET)
     out = tmp_path / "live"
     env = gt.environment(TEST_INDEX)
+    env["RAPS_FLEET_TOKEN"] = FLEET_TOKEN          # raps_bringup.graph.fleet_token: the environment's
     run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
                                        "--vda5050", f"mqtt://127.0.0.1:{mosquitto}", "--out", str(out)), env)
     master = Master(mosquitto, "v3")
     fleet = Fleet(int(env["ROS_DOMAIN_ID"]))
     try:
+        # The SROS2 policy grants every node of the graph what it uses (the orchestrator, the lockstep
+        # nodes, the task servers).
+        wait_for(lambda: fleet.clients["v1"].wait_for_server(timeout_sec=1.0), 30.0, "v1's task server")
+        assert ungranted(fleet.node, sros2_policy.policy_xml()) == []
+        # Only goals with the run's fleet token are taken: none, or another one, is rejected.
+        fleet.send("v1", "no-token", [drive(40.0)], token="", accepted=False)
+        fleet.send("v1", "wrong-token", [drive(40.0)], token=FLEET_TOKEN + "x", accepted=False)
         # v1 drives out and works; v2 is cancelled under way; v3 starts charging at the depot.
         h1, fb1 = fleet.send("v1", "work-40", [drive(40.0), TaskStep(kind=TaskStep.KIND_WORK, duration_s=5.0,
                                                                      equipment_power_w=3000.0)])
@@ -274,9 +306,14 @@ def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles
     fleet_file.write_text(FLEET.replace("start_soc: 0.5", "start_soc: 0.33"))
     out = tmp_path / "live"
     env = gt.environment(TEST_INDEX)
+    token_file = tmp_path / "fleet_token"
+    token_file.write_text(FLEET_TOKEN + "\n")
     run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
-                                       "--out", str(out)), env)
+                                       "--fleet-token-file", str(token_file), "--out", str(out)), env)
+    manager_params = tmp_path / "manager.yaml"       # the manager's token, from a file as the vehicles'
+    manager_params.write_text(f'/**:\n  ros__parameters:\n    fleet_token: "{FLEET_TOKEN}"\n')
     manager = [str(gt.ros_helpers.installed_executable("raps_fleet", "example_fleet_manager")), "--ros-args",
+               "--params-file", str(manager_params),
                "-p", "vehicles:=[v1, v2, v3]", "-p", "work_chainage_m:=[60.0, 120.0, 180.0]",
                "-p", "work_duration_s:=[10.0, 10.0, 10.0]", "-p", "work_equipment_power_w:=[3000.0, 3000.0, 3000.0]",
                # v3 (estimate 0.332 at the start) charges 0.004: ~5 s at RATE, inside the work orders' time.

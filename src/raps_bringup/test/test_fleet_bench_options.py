@@ -20,7 +20,17 @@ def test_fleet_sizes_and_layouts_parse():
 
 
 def test_a_line_per_size_and_layout():
-    run = {"vehicles": 25, "held": True, "real_time_factor": 0.99838, "peak_pss_mib": 1567.05, "startup_s": 16.89}
+    run = {"vehicles": 25, "step_s": 0.1, "held": True, "real_time_factor": 0.99838, "peak_pss_mib": 1567.05, "startup_s": 16.89}
     line = fleet_bench.row("composed", run)
-    assert line.split() == ["fleet", "composed", "vehicles", "25", "held", "True", "real_time_factor", "0.998",
+    assert line.split() == ["fleet", "composed", "step_s", "0.1", "vehicles", "25", "held", "True", "real_time_factor", "0.998",
                             "peak_pss_mib", "1567", "startup_s", "16.9"]
+
+
+def test_grouped_layouts_parse_and_name():
+    parser = argparse.ArgumentParser()
+    bench.add_arguments(parser)
+    args = parser.parse_args(["--only", "fleet", "--fleet-layout", "live_grouped", "--fleet-containers", "4",
+                              "--fleet-step-s", "0.25"])
+    assert (args.fleet_layout, args.fleet_containers, args.fleet_step_s) == (["live_grouped"], 4, 0.25)
+    assert fleet_bench.layout_name("4", live=True) == "live_grouped_4"
+    assert fleet_bench.layout_name("vehicle") == "composed"

@@ -156,6 +156,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='with --live: a VDA 5050 v2.1 bridge per vehicle on this MQTT broker; mqtts: TLS; '
                              '?password_file=F or ?password_env=V, &ca_certs=F&certfile=F&keyfile=F '
                              '(README "Who may command a vehicle")')
+    parser.add_argument('--fleet-token-file', metavar='FILE', default=None,
+                        help='with --live: every task server takes only Task goals carrying this token (the '
+                             'file\'s first line; else the environment variable RAPS_FLEET_TOKEN, if set); '
+                             'never given on the command line, where the process list shows it')
     parser.add_argument('--bag-compression', choices=('none', 'lz4', 'zstd'), default='zstd',
                         help="the bag's MCAP chunk compression (default: zstd, as rosbag2's MCAP storage)")
     parser.add_argument('--json', action='store_true',
@@ -199,8 +203,8 @@ def main(namespace: argparse.Namespace) -> int:
                                'inprocess and --vehicle (a fleet file names each vehicle\'s configuration)')
         from raps_bringup.graph import live
         return int(live.main(args))
-    if args.rate is not None or args.vda5050 is not None:
-        raise CommandError('--rate and --vda5050 belong to a live run: give --live too')
+    if args.rate is not None or args.vda5050 is not None or args.fleet_token_file is not None:
+        raise CommandError('--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too')
     if args.packs and args.vehicle == 'apla100e':
         raise CommandError('--packs belongs to a service vehicle (--vehicle service_van|service_truck_pto); '
                            'the APLA100-E ranks packs with raps size --packs')

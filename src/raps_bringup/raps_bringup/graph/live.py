@@ -13,7 +13,8 @@ real time for a fleet stack to command.
   which follows it) with the vehicle's parameter file and the fleet sections (``raps_fleet``'s
   config/fleet.yaml: track map, chargers, task parameters); ``task/command`` is recorded.
   ``--vda5050 mqtt://HOST:PORT``: each task server runs the VDA 5050 bridge on that broker, serial
-  number the vehicle's name.
+  number the vehicle's name. ``--fleet-token-file`` (or RAPS_FLEET_TOKEN): goals must carry that token
+  (:mod:`raps_bringup.graph.fleet_token`).
 - Without ``--live`` a fleet run goes flat out to the end of every vehicle's mission, like ``--vehicles``,
   and reports each vehicle against its own mission.
 """
@@ -28,7 +29,7 @@ from typing import Any
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery
 from raps_bringup.run import fleet_file
-from raps_bringup.graph import graph_processes
+from raps_bringup.graph import fleet_token, graph_processes
 from raps_bringup.run import mission_check
 from raps_bringup.graph import param_file
 from raps_bringup.run import run_checks
@@ -80,6 +81,8 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
     sides = []
+    token = fleet_token.token_of(args.fleet_token_file) if live else ""
+    token_params = (fleet_token.write_params(token, out_dir),) if token else ()
     for v in vehicles:
         directory = _vehicle_dir(out_dir, v.namespace)
         params_file = param_file.write(v.inputs.config, directory).resolve()
@@ -100,7 +103,8 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
                 parameters["task_list"] = str(task_file)
             if args.vda5050:
                 parameters["vda5050.broker_url"] = args.vda5050
-            sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file()), parameters))
+            sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), *token_params),
+                                  parameters))
     step_s = vehicles[0].inputs.step_s
     max_steps = None if live else max(default_max_steps(v.inputs.mission, step_s) for v in vehicles)
     realtime = live or bool(args.realtime)
@@ -128,10 +132,12 @@ def main(args: RunOptions) -> int:
     """A live or fleet run; the exit status (see the module docstring)."""
     from raps_bringup.graph.orchestrator import lease_domain
     if not args.live and (args.rate is not None
-                                             or args.vda5050):
-        raise CommandError("--rate and --vda5050 belong to a live run: give --live too")
+                                             or args.vda5050 or args.fleet_token_file):
+        raise CommandError("--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too")
     try:
         vehicles = vehicles_of(args)
+        if args.live:
+            fleet_token.token_of(args.fleet_token_file)     # refused before anything starts
         if args.vda5050:
             check_broker(args.vda5050)
     except ValueError as err:

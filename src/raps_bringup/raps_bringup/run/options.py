@@ -29,6 +29,8 @@ class RunOptions:
     rate: float | None = None
     fleet: str | None = None
     vda5050: str | None = None
+    # --fleet-token-file: the live run's fleet token, its first line (raps_bringup.graph.fleet_token)
+    fleet_token_file: str | None = None
     json: bool = False
     # --set SECTION.FIELD=VALUE, in the order given (a later one wins)
     set: tuple[str, ...] = ()
