@@ -4,8 +4,10 @@
 raps_fleet tests' fixture), the real node graph and its task servers. Through the ``task`` action: v1
 drives to 40 m and works there (completed, feedback checked), v2 drives towards 400 m and is cancelled
 under way (it stops and holds), v3 charges at the depot it stands at to half a point above its SOC
-(completed: the charger's power reached the pack). Then v3 gets a VDA 5050 order over MQTT, a drive to
-30 m with a work action, and completes it. SIGINT ends the run (exit status 130); the bag holds every vehicle's
+(completed: the charger's power reached the pack). Then an outside VDA 5050 master (vda5050-sdk's
+MasterClient) checks v3's maps and sends it an order over MQTT, a drive to 30 m with a work action, and
+sees it finished. Goals without the run's fleet token are rejected; the SROS2 policy grants every node
+what it uses. SIGINT ends the run (exit status 130); the bag holds every vehicle's
 steps, its task commands and the diagnostics, and every MQTT message the bridge sent validates
 against the official schemas.
 """
@@ -15,6 +17,7 @@ import importlib.util
 import json
 import math
 import signal
+import sys
 import threading
 import time
 from datetime import datetime
@@ -44,6 +47,11 @@ _spec = importlib.util.spec_from_file_location(
 fleet_fixtures = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(fleet_fixtures)
 mosquitto = fleet_fixtures.mosquitto
+_spec = importlib.util.spec_from_file_location(
+    "raps_fleet_outside_master", gt.ROOT / "src" / "raps_fleet" / "test" / "outside_master.py")
+outside_master = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = outside_master          # dataclasses look their module up there
+_spec.loader.exec_module(outside_master)
 
 TEST_INDEX = 70
 RATE = 10.0
@@ -173,11 +181,6 @@ def drive(target_m: float) -> TaskStep:
     return TaskStep(kind=TaskStep.KIND_DRIVE, target_chainage_m=target_m)
 
 
-def node_at(node_id: str, sequence_id: int, chainage_m: float, actions=()) -> dict:
-    return {"nodeId": node_id, "sequenceId": sequence_id, "released": True,
-            "nodePosition": {"x": chainage_m, "y": 0.0, "mapId": "site"}, "actions": list(actions)}
-
-
 def task_commands(bag_dir: Path, vehicle: str) -> list[TaskCommand]:
     return [deserialize_message(bytes(m.data), TaskCommand)
             for m in bag_reader.read_messages(bag_dir, [f"/{vehicle}/task/command"])]
@@ -213,25 +216,11 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
         h2.cancel_goal_async()
         r1, r2, r3 = result_of(h1, 60.0), result_of(h2, 30.0), result_of(h3, 60.0)
 
-        # v3: a VDA 5050 order to 30 m with a work action there, from a master that checks the vehicle's
-        # maps first (VDA 5050 §6.7.1): the order's mapId must be ENABLED on the vehicle.
-        _, state = wait_for(lambda: master.messages("state"), 10.0, "v3's VDA 5050 state")[-1]
-        assert [(m["mapId"], m["mapStatus"]) for m in state["maps"]] == [("site", "ENABLED")], state.get("maps")
-        work = {"actionId": "w1", "actionType": "work", "blockingType": "HARD",
-                "actionParameters": [{"key": "duration", "value": 5.0}, {"key": "equipmentPower", "value": 2000.0}]}
-        master.send("order", {"orderId": "o1", "orderUpdateId": 0,
-                              "nodes": [node_at("n0", 0, 0.0), node_at("n1", 2, 30.0, [work])],
-                              "edges": [{"edgeId": "e01", "sequenceId": 1, "released": True, "startNodeId": "n0",
-                                         "endNodeId": "n1", "actions": []}]})
-
-        def order_done():
-            for _, state in reversed(master.messages("state")):
-                if state["orderId"] == "o1":
-                    actions = {a["actionId"]: a["actionStatus"] for a in state["actionStates"]}
-                    return state if not state["nodeStates"] and actions.get("w1") == "FINISHED" else None
-            return None
-
-        final = wait_for(order_done, 60.0, "v3 to finish the VDA 5050 order")
+        # v3: a VDA 5050 order to 30 m with a work action there, from a master nobody in this project
+        # wrote (vda5050-sdk's MasterClient), which checks the vehicle's maps first (VDA 5050 §6.7.1):
+        # it refuses to send an order on a map the vehicle lacks, then sends one on its ENABLED map.
+        outcome = outside_master.dispatch_and_finish(f"mqtt://127.0.0.1:{mosquitto}", "v3", x_m=30.0,
+                                                     duration_s=5.0, timeout_s=60.0)
     finally:
         fleet.close()
         master.close()
@@ -258,7 +247,9 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
     # (the estimator's knee, an open defect): one run charged 0.083 kWh where 0.5 points of the pack are 0.35.
     assert r3.energy_charged_kwh > 0.02 and r3.soc_end >= soc3 + CHARGE_SOC - 1e-9 and r3.distance_m < 0.5
     assert any(f.phase == Task.Feedback.PHASE_CHARGING for f in fb3)
-    assert final["lastNodeId"] == "n1" and not final["driving"]
+    assert "no-such-map" in outcome.refused_unknown_map and outcome.maps == [("site", "ENABLED")]
+    assert outcome.accepted and outcome.final.order_id == "sdk-1" and outcome.errors == [], outcome
+    assert outcome.final.last_node_id == "station" and not outcome.final.node_states and not outcome.final.driving
 
     bag = out / "bag"
     series = {v: bag_reader.read_series(bag, f"/{v}")[0] for v in ("v1", "v2", "v3")}

@@ -122,8 +122,10 @@ def test_a_fleet_run_without_live_goes_to_the_end_of_the_longest_mission(tmp_pat
 
 
 @pytest.mark.parametrize("argv, message", [
-    (["--rate", "2"], "--rate and --vda5050 belong to a live run: give --live too"),
-    (["--vda5050", "mqtt://127.0.0.1:1883"], "--rate and --vda5050 belong to a live run"),
+    (["--rate", "2"], "--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too"),
+    (["--vda5050", "mqtt://127.0.0.1:1883"], "--rate, --vda5050 and --fleet-token-file belong to a live run"),
+    (["--fleet-token-file", "token"], "--fleet-token-file belong to a live run"),
+    (["--live", "--fleet-token-file", "/nonexistent/token"], "--fleet-token-file /nonexistent/token: cannot be read"),
     (["--live", "--engine", "inprocess"], "--live and --fleet run the APLA100-E node graph"),
     (["--live", "--vda5050", "mqtt://127.0.0.1:1"], "cannot reach the broker"),
 ])
