@@ -90,6 +90,10 @@ class TaskServerNode(Node):
                 parse_broker_url(self._broker).password()   # a bad URL or a missing password: now, not at start
             except ValueError as err:
                 raise ParameterError(f"vda5050.broker_url: {err}") from None
+        self._poll_s = float(self._declare("vda5050.poll_period_s", 0.05, "wall-clock period of the bridge's poll "
+                                                                          "(messages in, state out) [s], 0.01..1"))
+        if not 0.01 <= self._poll_s <= 1.0:
+            raise ParameterError(f"vda5050.poll_period_s = {self._poll_s!r} is outside the allowed range [0.01, 1] s")
         self._manufacturer = self._declare("vda5050.manufacturer", "RAPS", "VDA 5050 manufacturer (topic level)")
         default_serial = self.get_namespace().strip("/").replace("/", "_") or "apla100e"
         self._serial = self._declare("vda5050.serial_number", default_serial, "VDA 5050 serial number (topic level)")
@@ -208,7 +212,7 @@ class TaskServerNode(Node):
             self.get_logger().error(f"VDA 5050 bridge not started: {err}")
             return
         self.bridge = bridge
-        self.create_timer(0.05, self._poll_bridge, callback_group=MutuallyExclusiveCallbackGroup())
+        self.create_timer(self._poll_s, self._poll_bridge, callback_group=MutuallyExclusiveCallbackGroup())
         self.get_logger().info(f"VDA 5050 bridge on {settings.url} as {vda5050.topic(agent.identity, '*')}")
 
     def _simulated_now(self) -> datetime:

@@ -81,12 +81,38 @@ def descendants(pid: int) -> list[int]:
     return out
 
 
+def cpu_s(pid: int) -> float:
+    """User + system CPU time of one process so far [s] (0 if it is gone)."""
+    try:
+        with open(f"/proc/{pid}/stat", encoding="ascii") as f:
+            fields = f.read().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
+def process_kind(pid: int) -> str:
+    """What a process of the run is, by its command line: raps_container, task_server_host, mosquitto, ..."""
+    try:
+        with open(f"/proc/{pid}/cmdline", "rb") as f:
+            argv = f.read().split(b"\0")
+    except OSError:
+        return "gone"
+    for token in argv[:3]:
+        name = os.path.basename(token.decode(errors="replace"))
+        if name and not name.startswith("python") and name != "-m":
+            return name.rsplit(".", 1)[-1]
+    return os.path.basename(argv[2].decode(errors="replace")).rsplit(".", 1)[-1] if len(argv) > 2 else "python"
+
+
 class PeakMemory:
-    """Samples the PSS of this process and its descendants in a thread; ``peak_mib`` the largest sum."""
+    """Samples the PSS of this process and its descendants in a thread; ``peak_mib`` the largest sum,
+    ``cpu_by_kind`` the CPU seconds each kind of process used (the last sample of each process)."""
 
     def __init__(self) -> None:
         self.peak_mib = 0.0
         self.processes = 0
+        self._cpu: dict[int, tuple[str, float]] = {}
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="raps-bench-memory", daemon=True)
 
@@ -105,6 +131,16 @@ class PeakMemory:
             total = sum(pss_kib(p) for p in pids) / 1024.0
             if total > self.peak_mib:
                 self.peak_mib, self.processes = total, len(pids)
+            for p in pids:
+                kind = self._cpu[p][0] if p in self._cpu else ("bench" if p == me else process_kind(p))
+                self._cpu[p] = (kind, cpu_s(p) or self._cpu.get(p, ("", 0.0))[1])
+
+    @property
+    def cpu_by_kind(self) -> dict[str, float]:
+        out: dict[str, float] = {}
+        for kind, seconds in self._cpu.values():
+            out[kind] = round(out.get(kind, 0.0) + seconds, 1)
+        return out
 
 
 class Broker:
@@ -169,7 +205,7 @@ def one_fleet(vehicles: int, composed: str | None, out_dir: Path, *, live: bool 
             "stepping_s": stepping, "real_time_factor": sim / stepping if stepping > 0 else float("nan"),
             "held": ended and stepping <= REAL_TIME_MARGIN * sim, "step_s": cfg.step_s,
             "peak_pss_mib": memory.peak_mib, "processes": memory.processes,
-            "startup_s": result.startup_s}
+            "startup_s": result.startup_s, "cpu_s_by_process": memory.cpu_by_kind}
 
 
 # Fleet sizes per process mode (None: a process per node; "vehicle": composed, one process per vehicle),
@@ -220,6 +256,7 @@ def benchmark(sizes: dict[Any, Sequence[int]] | None = None, *, every_size: bool
                                 broker_url=broker.url if is_live else "")
                 runs.append(run)
                 print(row(name, run), flush=True)
+                print(f"      cpu_s by process, start to end: {run['cpu_s_by_process']}", flush=True)
                 if not run["held"] and not every_size:
                     break
             held = [r["vehicles"] for r in runs if r["held"]]

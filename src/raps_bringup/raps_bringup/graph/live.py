@@ -38,7 +38,7 @@ from raps_bringup.graph import run_report
 from raps_bringup.dds import shutdown
 from raps_bringup.run.engine import EXIT_MISSION_INCOMPLETE, check_components, default_max_steps
 from raps_bringup.run.fleet_file import FleetVehicle
-from raps_bringup.graph.graph_config import DEFAULT_WINDOW, GraphConfig, SideNode
+from raps_bringup.graph.graph_config import DEFAULT_WINDOW, GraphConfig, SideNode, composed_containers
 from raps_bringup.graph.graph_run import run_graph
 from raps_core import graph
 from raps_core.graph import NodeSpec
@@ -46,6 +46,10 @@ from raps_bringup.run.options import RunOptions
 
 TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
 LIVE_PARAMETER = "sim.live"
+# The bridges' poll period in the large-fleet layout (--composed N) [s]: a poll (the agent's sync and
+# events) costs the same whether anything arrived or not; 100 bridges at the default 20 Hz are 2 000
+# Python callbacks a second on the task-server hosts. A state still goes out within 0.2 s of a change.
+LARGE_FLEET_POLL_S = 0.2
 
 
 def vehicles_of(args: RunOptions) -> tuple[FleetVehicle, ...]:
@@ -103,6 +107,8 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
                 parameters["task_list"] = str(task_file)
             if args.vda5050:
                 parameters["vda5050.broker_url"] = args.vda5050
+                if composed_containers(args.composed):
+                    parameters["vda5050.poll_period_s"] = LARGE_FLEET_POLL_S
             sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), *token_params),
                                   parameters))
     step_s = vehicles[0].inputs.step_s
