@@ -28,7 +28,7 @@ def test_a_line_per_size_and_layout():
 
 def test_grouped_layouts_parse_and_name():
     parser = argparse.ArgumentParser()
-    bench.add_arguments(parser)
+    bench_cmd.add_arguments(parser)
     args = parser.parse_args(["--only", "fleet", "--fleet-layout", "live_grouped", "--fleet-containers", "4",
                               "--fleet-step-s", "0.25"])
     assert (args.fleet_layout, args.fleet_containers, args.fleet_step_s) == (["live_grouped"], 4, 0.25)
