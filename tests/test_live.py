@@ -299,7 +299,8 @@ def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles
     env = gt.environment(TEST_INDEX)
     token_file = tmp_path / "fleet_token"
     token_file.write_text(FLEET_TOKEN + "\n")
-    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
+    # The large-fleet layout (--composed 2): two containers, the task servers in two task_server_host processes.
+    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed", "2",
                                        "--fleet-token-file", str(token_file), "--out", str(out)), env)
     manager_params = tmp_path / "manager.yaml"       # the manager's token, from a file as the vehicles'
     manager_params.write_text(f'/**:\n  ros__parameters:\n    fleet_token: "{FLEET_TOKEN}"\n')
@@ -317,6 +318,9 @@ def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles
             run.send_signal(signal.SIGINT)
         stdout, stderr = run.communicate(timeout=60)
     assert fm.returncode == 0 and run.returncode == 128 + signal.SIGINT, stderr[-3000:]
+    assert sorted(p.name for p in (out / "logs").iterdir()) == [
+        "group0_raps_container.log", "group0_task_server_host.log", "group1_raps_container.log",
+        "group1_task_server_host.log"]
     completed = [line for line in log.splitlines() if " completed " in line]
     assert sum(f"-w{i} completed" in line for line in completed for i in (1, 2, 3)) == 3, log
     assert any(line.split("]: ")[-1].startswith("v3: v3-charge") for line in completed), log
