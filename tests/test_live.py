@@ -181,6 +181,11 @@ def drive(target_m: float) -> TaskStep:
     return TaskStep(kind=TaskStep.KIND_DRIVE, target_chainage_m=target_m)
 
 
+def node_at(node_id: str, sequence_id: int, chainage_m: float, actions=()) -> dict:
+    return {"nodeId": node_id, "sequenceId": sequence_id, "released": True,
+            "nodePosition": {"x": chainage_m, "y": 0.0, "mapId": "site"}, "actions": list(actions)}
+
+
 def task_commands(bag_dir: Path, vehicle: str) -> list[TaskCommand]:
     return [deserialize_message(bytes(m.data), TaskCommand)
             for m in bag_reader.read_messages(bag_dir, [f"/{vehicle}/task/command"])]

@@ -98,7 +98,7 @@ def _container_processes(cfg: GraphConfig, env: dict[str, str] | None) -> list[N
         command = node_command(CONTAINER) + container_arguments(
             [(spec.name, ros_arguments(ns, params_file_of(cfg, ns), node_parameters(cfg, spec, ns)))
              for ns, spec in nodes])
-        name = log_name(label_ns) if label_ns else "all"
+        name = "all" if cfg.composed == "all" else log_name(label_ns)
         processes.append(NodeProcess(CONTAINER, label_ns, command,
                                      cfg.log_dir / f"{name}_{CONTAINER.name}.log", env=env))
     return processes
