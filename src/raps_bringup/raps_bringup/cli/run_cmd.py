@@ -83,6 +83,18 @@ def _rate(text: str) -> float:
     return value
 
 
+def composed_mode(text: str) -> str:
+    """``--composed vehicle|all|N``."""
+    from raps_bringup.graph.graph_config import composed_containers
+    if text in ("vehicle", "all"):
+        return text
+    try:
+        composed_containers(text)
+    except ValueError as err:
+        raise argparse.ArgumentTypeError(f"must be vehicle, all or a process count: {err}") from None
+    return text
+
+
 def _broker_url(text: str) -> str:
     """``--vda5050``: ``mqtt://HOST:PORT`` or ``mqtts://USER@HOST:PORT?password_file=...`` (raps_fleet.mqtt_settings)."""
     from raps_fleet.mqtt_settings import parse_broker_url
@@ -123,10 +135,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='run on these CPUs only, e.g. 0 or 0,1, as with taskset; the graph is '
                              'placed on them (default: all the CPUs this process may use; '
                              'placement.cpu_placement)')
-    parser.add_argument('--composed', nargs='?', const='vehicle', choices=('vehicle', 'all'), default=None,
+    parser.add_argument('--composed', nargs='?', const='vehicle', type=composed_mode, default=None,
                         help='run the nodes composed, several in one process on one executor (raps_container, '
                              'as a ROS 2 component container does): one process per vehicle (vehicle, the '
-                             'default of the flag) or one for all; same results, a fraction of the memory '
+                             'default of the flag), one for all (all), or N processes with the vehicles dealt '
+                             'out among them (a number); same results, a fraction of the memory '
                              '(default: one process per node)')
     parser.add_argument('--live', action='store_true',
                         help='keep the graph up in real time (times --rate) for a fleet stack: reliable '
@@ -143,6 +156,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='with --live: a VDA 5050 v2.1 bridge per vehicle on this MQTT broker; mqtts: TLS; '
                              '?password_file=F or ?password_env=V, &ca_certs=F&certfile=F&keyfile=F '
                              '(README "Who may command a vehicle")')
+    parser.add_argument('--fleet-token-file', metavar='FILE', default=None,
+                        help='with --live: every task server takes only Task goals carrying this token (the '
+                             'file\'s first line; else the environment variable RAPS_FLEET_TOKEN, if set); '
+                             'never given on the command line, where the process list shows it')
     parser.add_argument('--bag-compression', choices=('none', 'lz4', 'zstd'), default='zstd',
                         help="the bag's MCAP chunk compression (default: zstd, as rosbag2's MCAP storage)")
     parser.add_argument('--json', action='store_true',
@@ -191,8 +208,8 @@ def main(namespace: argparse.Namespace) -> int:
                                'inprocess (a fleet file names each vehicle\'s configuration)')
         from raps_bringup.graph import live
         return int(live.main(args))
-    if args.rate is not None or args.vda5050 is not None:
-        raise CommandError('--rate and --vda5050 belong to a live run: give --live too')
+    if args.rate is not None or args.vda5050 is not None or args.fleet_token_file is not None:
+        raise CommandError('--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too')
     if args.packs and args.vehicle == 'apla100e':
         raise CommandError('--packs belongs to a service vehicle (--vehicle service_van|service_truck_pto); '
                            'the APLA100-E ranks packs with raps size --packs')
