@@ -44,21 +44,23 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 from raps_bms.battery_pack import BatteryPack
+from raps_bms.soc_covariance import kalman_gain, propagate
 from raps_bms.soc_grid import grid_update
 
-SOC_PROBE = 1e-4
+SOC_PROBE: Final = 1e-4
 # The wake-up estimate weighs SOCs on a grid of OCV_GRID_POINTS over [OCV_SOC_MIN, 1] (eq. 9 diverges
 # at SOC 0); 0.05 % apart, finer than the narrowest posterior (the knee, ~250 V per unit SOC).
-OCV_SOC_MIN = 0.005
-OCV_GRID_POINTS = 2000
+OCV_SOC_MIN: Final = 0.005
+OCV_GRID_POINTS: Final = 2000
 # σ of an initial estimate is capped here: beyond, the voltage says nothing and SOC is clipped to [0, 1].
-MAX_INITIAL_SOC_STD = 0.5
+MAX_INITIAL_SOC_STD: Final = 0.5
 # The unscented transform of one Gaussian variable: points at ±√3 σ, weights 1/6 each and 2/3 at the mean
 # (they match its moments up to the fourth).
-_SIGMA_POINT = math.sqrt(3.0)
-_W1 = 1.0 / 6.0
+_SIGMA_POINT: Final = math.sqrt(3.0)
+_W1: Final = 1.0 / 6.0
 _W0 = 2.0 / 3.0
 # Where the sigma points' curvature spread of h exceeds this share of the measurement variance, the
 # Gaussian update's linearisation no longer holds over the estimate's spread: update on a SOC grid
@@ -67,8 +69,9 @@ NONLINEAR_SHARE = 0.05
 
 
 # The covariance is kept as its upper triangle, row by row: index of (i, j), i <= j, in [SOC, b, d, ΔR, κ].
-N_STATES = 5
-_IDX = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 2 + abs(j - i) for j in range(N_STATES))
+# Final: mypyc keeps these constants in C statics (a plain module global is a dict look-up per use).
+N_STATES: Final = 5
+_IDX: Final = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 2 + abs(j - i) for j in range(N_STATES))
              for i in range(N_STATES))
 
 
@@ -282,19 +285,14 @@ class SocEstimator:
         g, b = self.pack.filter_gains(dt_s)
         # P = F P Fᵀ + Q with F = I + k_q e_SOC e_bᵀ: SOC moves by +k_q per ampere of bias, since it is
         # subtracted. Row SOC first (P_0j += k_q P_1j), then column SOC (P_00 += k_q P_01, updated).
-        cov = list(state.covariance)
-        for j in range(N_STATES):
-            cov[_IDX[0][j]] += k_q * cov[_IDX[1][j]]
-        cov[0] += k_q * cov[_IDX[0][1]]
-        for i in range(N_STATES):
-            cov[_IDX[i][i]] += noise[i]
+        covariance = propagate(state.covariance, k_q, noise)
         soc = state.soc - (current_measured_a - state.bias_a) * k_q
         # The filter's i* from the measured current: F (low-passed i_m) minus w b, w the low-passed unit
         # step since the start, so that a change of the offset estimate moves all of i* it explains.
         return EstimatorState(
             soc=0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc), bias_a=state.bias_a,
             ocv_offset_v=state.ocv_offset_v, resistance_error_ohm=state.resistance_error_ohm,
-            polarisation_error=state.polarisation_error, covariance=tuple(cov),
+            polarisation_error=state.polarisation_error, covariance=covariance,
             filtered_measured_a=g * state.filtered_measured_a + b * current_measured_a,
             bias_weight=g * state.bias_weight + b,
             coulomb_soc=state.coulomb_soc - current_measured_a * k_q)
@@ -349,30 +347,15 @@ class SocEstimator:
         if r_meas - self._r_meas > NONLINEAR_SHARE * self._r_meas:
             return self._update_on_grid(state, current_measured_a, voltage_measured_v)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
-        # u = P Hᵀ, S = H P Hᵀ + R, K = u / S; P = P - u uᵀ / S.
-        u = [0.0] * N_STATES
-        for i in range(N_STATES):
-            row = _IDX[i]
-            total = 0.0
-            for j in range(N_STATES):
-                total += cov[row[j]] * jacobian[j]
-            u[i] = total
-        s = r_meas
-        for i in range(N_STATES):
-            s += jacobian[i] * u[i]
+        u, s, covariance = kalman_gain(cov, jacobian, r_meas)
         innovation = (voltage_measured_v - (h_mean + offset - r_err * current)) / s
-        for i in range(N_STATES):
-            ui = u[i] / s
-            row = _IDX[i]
-            for j in range(i, N_STATES):
-                cov[row[j]] -= ui * u[j]
         new_soc = soc_pred + u[0] * innovation
         new_soc = 0.0 if new_soc < 0.0 else (1.0 if new_soc > 1.0 else new_soc)
         new_bias = bias + u[1] * innovation
         return EstimatorState(
             soc=new_soc, bias_a=new_bias, ocv_offset_v=offset + u[2] * innovation,
             resistance_error_ohm=r_err + u[3] * innovation, polarisation_error=kappa + u[4] * innovation,
-            covariance=tuple(cov), filtered_measured_a=filtered_measured, bias_weight=weight,
+            covariance=covariance, filtered_measured_a=filtered_measured, bias_weight=weight,
             coulomb_soc=state.coulomb_soc)
 
     def _update_on_grid(self, state: EstimatorState, current_measured_a: float,

@@ -66,11 +66,11 @@ class EngineParams:
     idle_fuel_rate_lph: float = param(0.606, lo=0.0, lo_open=True, hi=20.0, doc="measured idle fuel rate [l/h]")
     willans_e: float = param(0.40, lo=0.1, hi=0.6, doc="Willans indicated efficiency e [-]")
     gas_exchange_loss_pa: float = param(5.0e4, lo=0.0, hi=3e5, doc="pumping loss p_LG [Pa]")
-    friction_k1_pa: float = param(1.44e5, lo=0.0, doc="friction coefficient k1 of eq. 3-35 [Pa]")
-    friction_k2: float = param(0.46, lo=0.0, doc="friction coefficient k2 [-]")
-    friction_k3_s2pm2: float = param(9.1e-4, lo=0.0, doc="friction coefficient k3 [s2/m2]")
-    friction_k4_m: float = param(0.075, lo=0.0, doc="friction coefficient k4 [m]")
-    boost_pressure_ratio: float = param(1.0, lo=1.0, hi=5.0, doc="Pi_max of eq. 3-35 [-]")
+    friction_k1_pa: float = willans.friction_k1_field()
+    friction_k2: float = willans.friction_k2_field()
+    friction_k3_s2pm2: float = willans.friction_k3_field()
+    friction_k4_m: float = willans.friction_k4_field()
+    boost_pressure_ratio: float = willans.boost_pressure_ratio_field()
     lower_heating_value_jpkg: float = param(43.0e6, lo=1e7, hi=6e7, doc="fuel H_L [J/kg]")
     fuel_density_kgpl: float = param(0.745, lo=0.5, hi=1.0, doc="fuel density [kg/l]")
     co2_per_fuel_kgpkg: float = param(3.15, lo=2.0, hi=4.0, doc="CO2 per kg of fuel burnt [kg/kg]")
@@ -117,7 +117,8 @@ def friction_pressure_pa(p: EngineParams, speed_radps: float) -> float:
 
 def loss_pressure_pa(p: EngineParams, speed_radps: float) -> float:
     """p_L = p_LG + p_LF (3-34)."""
-    return p.gas_exchange_loss_pa + friction_pressure_pa(p, speed_radps)
+    return willans.loss_pressure_pa(p.gas_exchange_loss_pa, p.friction_k1_pa, p.friction_k2, p.friction_k3_s2pm2,
+                                    p.friction_k4_m, p.boost_pressure_ratio, p.stroke_m, p.bore_m, speed_radps)
 
 
 def loss_torque_nm(p: EngineParams, speed_radps: float) -> float:
@@ -152,9 +153,8 @@ class WillansEngine:
         self._fuel_per_pa_radps = params.displacement_m3 / (4.0 * math.pi * params.willans_e
                                                             * params.lower_heating_value_jpkg)
         self._loss_memo = (math.nan, math.nan)
-
-        self._full_w = [float(n) * RPM for n in params.full_load_speed_rpm]
-        self._full_t = [float(f) * params.max_torque_nm for f in params.full_load_fraction]
+        self._full_w: list[float] = [float(n) * RPM for n in params.full_load_speed_rpm]
+        self._full_t: list[float] = [float(f) * params.max_torque_nm for f in params.full_load_fraction]
 
     @property
     def idle_torque_nm(self) -> float:
@@ -184,6 +184,11 @@ class WillansEngine:
         w0, w1 = ws[i - 1], ws[i]
         return ts[i - 1] + (ts[i] - ts[i - 1]) * (speed_radps - w0) / (w1 - w0)
 
+    @property
+    def full_load_curve(self) -> tuple[list[float], list[float]]:
+        """The full-load curve's points: (ω_E [rad/s], T_E [Nm])."""
+        return self._full_w, self._full_t
+
     def loss_pressure_pa(self, speed_radps: float) -> float:
         memo_w, p_l = self._loss_memo
         if speed_radps != memo_w:
@@ -207,15 +212,32 @@ class WillansEngine:
 
     def fuel_rate_kgps(self, torque_nm: float, speed_radps: float) -> float:
         """ṁ_F of eq. 3-36 (0 under fuel cut-off, T_E <= −T_L) without building an EnginePoint."""
-        pressure = self._torque_to_bmep * torque_nm + self.loss_pressure_pa(speed_radps)
+        return self.fuel_rate_at(torque_nm, speed_radps, self.loss_pressure_pa(speed_radps))
+
+    def fuel_rate_at(self, torque_nm: float, speed_radps: float, loss_pressure_pa: float) -> float:
+        """:meth:`fuel_rate_kgps` with p_L(ω_E) given (the powertrain has it per interval)."""
+        pressure = self._torque_to_bmep * torque_nm + loss_pressure_pa
         return self._fuel_per_pa_radps * pressure * speed_radps if pressure > 0.0 else 0.0
 
     def efficiency(self, torque_nm: float, speed_radps: float) -> float:
         """η_E of eq. 3-32 at (T_E, ω_E); NaN under fuel cut-off."""
+        return self.efficiency_at(torque_nm, self.loss_pressure_pa(speed_radps)) if torque_nm > 0.0 else math.nan
+
+    def efficiency_at(self, torque_nm: float, loss_pressure_pa: float) -> float:
+        """:meth:`efficiency` with p_L(ω_E) given."""
         if torque_nm <= 0.0:
             return math.nan
         bmep = self._torque_to_bmep * torque_nm
-        return self.params.willans_e * bmep / (bmep + self.loss_pressure_pa(speed_radps))
+        return self.params.willans_e * bmep / (bmep + loss_pressure_pa)
+
+    def bmep_pa(self, torque_nm: float) -> float:
+        """p_me of eq. 3-29 at T_E."""
+        return self._torque_to_bmep * torque_nm
+
+    @property
+    def torque_to_bmep_per_m3(self) -> float:
+        """4π/V_d of eq. 3-29 (p_me = 4π·T_E/V_d)."""
+        return self._torque_to_bmep
 
     @property
     def start_fuel_kg(self) -> float:
