@@ -34,7 +34,8 @@ def benchmark_read(n_steps: int = 72_000, dt_s: float = 0.1) -> dict:
     """Write a synthetic bag of ``n_steps`` steps × 9 topics, time ``read_series`` on it.
 
     Payloads are serialized once per topic and restamped (sec/nanosec sit at CDR bytes 4..12 of
-    every stamped message and of Clock), so writing takes seconds, not minutes.
+    every message with a header and of Clock; a message without a stamp is written as it is), so
+    writing takes seconds, not minutes.
     """
     from rclpy.serialization import serialize_message
     from raps_bag.bag_writer import BagWriter, OfferedQos
@@ -43,15 +44,19 @@ def benchmark_read(n_steps: int = 72_000, dt_s: float = 0.1) -> dict:
         t0 = time.perf_counter()
         with BagWriter(bag_dir) as bag:
             templates = {}
+            stamped = set()
             for topic, (type_name, msg) in _template_messages("").items():
                 bag.add_topic(topic, type_name, [OfferedQos(depth=100)])
                 templates[topic] = bytearray(serialize_message(msg))
+                if hasattr(msg, "header") or type_name == "rosgraph_msgs/msg/Clock":
+                    stamped.add(topic)
             stamp = struct.Struct("<iI")
             for k in range(n_steps):
                 t_ns = round(k * dt_s * 1e9)
                 sec, nanosec = divmod(t_ns, 1_000_000_000)
                 for topic, payload in templates.items():
-                    stamp.pack_into(payload, 4, sec, nanosec)
+                    if topic in stamped:
+                        stamp.pack_into(payload, 4, sec, nanosec)
                     bag.write(topic, bytes(payload), t_ns)
         write_s = time.perf_counter() - t0
         size_mb = sum(p.stat().st_size for p in bag_dir.iterdir()) / 1e6
