@@ -10,7 +10,7 @@ The same variants (the 40-min work cycle at gradients spread over ±10 ‰) run 
 - on a ``concurrent.futures.ProcessPoolExecutor`` of 1 and of 2 processes running the same task.
 
 Each pool is warmed up first (every worker imports the engine and runs one variant), so start-up
-is not counted. Goals of issue 14: ≥ 1.8× from 1 to 2 workers, the study's overhead ≤ 5 % against
+is not counted. Goals (README's speed table): ≥ 1.8× from 1 to 2 workers, the study's overhead ≤ 5 % against
 the bare run, Dask ≤ 10 % against the process pool.
 """
 from __future__ import annotations

@@ -111,7 +111,7 @@ def test_connecting_gives_up_within_its_timeout():
     start = time.monotonic()
     with pytest.raises(runner.RunnerError, match="Connection refused"):
         runner.open_client("tcp://127.0.0.1:1", None)
-    assert time.monotonic() - start < runner.CONNECT_TIMEOUT_S + 2.0   # was 20 s (Client's timeout)
+    assert time.monotonic() - start < runner.CONNECT_TIMEOUT_S + 2.0   # not Client's own 20 s timeout
 
 
 @pytest.mark.cluster

@@ -2,7 +2,7 @@
 
 A reference is the figure of the run the bench figure is compared against, measured side by side on
 the project's 2-core VM (date; commands and ranges in docs/PERFORMANCE.md); a goal is README's speed
-table's (issue 24 where the README has none). Shared machine: compare a figure with its reference only
+table's. Shared machine: compare a figure with its reference only
 when both were measured in one session.
 """
 from __future__ import annotations
@@ -12,8 +12,8 @@ _FASTSIM_SHIFT = "FASTSim 3.1.0 Zoe BEV, same trace: 7 680-7 876 x wall, 6 823-6
 
 # (part, figure) -> (reference, goal); either may be empty.
 FIGURES: dict[tuple[str, str], tuple[str, str]] = {
-    ("inprocess", "wall_time_s"): ("7441655 (before issue 24) 1.02-1.56 s at load 18-24 (2026-12-24)", "< 1 s"),
-    ("inprocess", "cpu_time_s"): ("7441655 (before issue 24) 0.424-0.458 s (2026-12-24)", "< 1 s"),
+    ("inprocess", "wall_time_s"): ("7441655 (the engine before mypyc) 1.02-1.56 s at load 18-24 (2026-12-24)", "< 1 s"),
+    ("inprocess", "cpu_time_s"): ("7441655 (the engine before mypyc) 0.424-0.458 s (2026-12-24)", "< 1 s"),
     ("inprocess", "real_time_factor"): (_FASTSIM_SHIFT, ">= 3 x FASTSim (>= 23 600 x)"),
     ("inprocess", "real_time_factor_cpu"): (_FASTSIM_SHIFT, ">= 3 x FASTSim (>= 23 600 x)"),
     ("inprocess", "us_per_step"): ("FASTSim 3.1.0 Zoe BEV, same trace: 14 us (CPU, 2026-12-24)", "<= 4.6 us"),
@@ -22,10 +22,10 @@ FIGURES: dict[tuple[str, str], tuple[str, str]] = {
     ("graph", "launch_and_discovery_s"): ("2c691b1 (4 s foreign-graph wait) 4.03-4.52 s; with localhost-only discovery "
                                           "now 1.14-1.60 s at load 8-13 (2026-12-24)", "<= 1.5 s"),
     ("bag", "read_s"): ("1.6 s (2026-12-13)", "analysis < 10 s"),
-    ("service", "cpu_time_s"): ("bfedaf5 (before issue 24 item 1): 0.70 s (2026-12-24)", ""),
-    ("service", "steps_per_s_cpu"): ("bfedaf5 (before issue 24 item 1): ~37 000 (2026-12-24)", ""),
-    ("service", "udds_steps_per_s_cpu"): ("fastsim_udds_steps_per_s_cpu below (this run); before issue 24 item 1: "
-                                          "~33 000 (bfedaf5, 2026-12-24)", ">= FASTSim's conventional vehicle"),
+    ("service", "cpu_time_s"): ("bfedaf5 (uncompiled backward-looking engine): 0.70 s (2026-12-24)", ""),
+    ("service", "steps_per_s_cpu"): ("bfedaf5 (uncompiled backward-looking engine): ~37 000 (2026-12-24)", ""),
+    ("service", "udds_steps_per_s_cpu"): ("fastsim_udds_steps_per_s_cpu below (this run); bfedaf5 (uncompiled): "
+                                          "~33 000 (2026-12-24)", ">= FASTSim's conventional vehicle"),
     ("service", "fastsim_udds_steps_per_s_cpu"): ("FASTSim 3.1.0 2012 Ford Fusion on its udds.csv, this run "
                                                   "(/tmp/fastsim-venv)", ""),
     ("service", "udds_vs_fastsim_cpu"): ("", ">= 1"),
