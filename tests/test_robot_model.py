@@ -118,10 +118,12 @@ def test_the_apla100e_bag_holds_tf_tf_static_and_robot_description(tmp_path):
 
 
 def test_the_service_van_bag_holds_odometry_tf_and_its_model(tmp_path):
-    done = gt.run_raps(["--vehicle", "service_van", "--out", str(tmp_path / "run")], test_index=25,
-                       timeout_s=400.0)
+    # A day of one leg (one UDDS cycle, 1 369 steps; the default day is 25 783): what the bag holds does
+    # not depend on the day's length.
+    done = gt.run_raps(["--vehicle", "service_van", "--set", "day.work_sites=0", "--out", str(tmp_path / "run")],
+                       test_index=25, timeout_s=120.0)
     assert done.returncode == 0, done.stderr
     messages = _check_model_topics(tmp_path / "run" / "bag", "service_van")
     odom = [m for _, m in messages["/odom"]]
-    assert odom[-1].pose.pose.position.x > 1000.0          # a service day drives kilometres
+    assert odom[-1].pose.pose.position.x > 1000.0          # a UDDS leg drives 12 km
     assert max(m.twist.twist.linear.x for m in odom) > 5.0
