@@ -39,9 +39,15 @@ mission:
 
 
 def _free_domain() -> int:
-    """A domain nobody holds now (leased and released: the runs of the test lease it themselves)."""
-    with domain_lease.lease(-1, "test: picking a free domain") as probe:
-        return probe.domain_id
+    """A domain nobody holds now (leased and released: the runs of the test lease it themselves), the
+    highest free one: ``auto`` leases (other tests on parallel workers, other runs) take the lowest."""
+    for candidate in reversed(domain_lease.AUTO_RANGE):
+        try:
+            with domain_lease.lease(candidate, "test: picking a free domain") as probe:
+                return probe.domain_id
+        except domain_lease.DomainInUseError:
+            continue
+    raise AssertionError("no free ROS domain")
 
 
 def _own_domain_env(domain: int) -> dict[str, str]:
@@ -112,7 +118,8 @@ def test_runs_on_one_domain_never_corrupt_each_other(tmp_path):
     if refused.returncode == graph_config.EXIT_FOREIGN_DURING_RUN:
         # DDS discovery has no deadline: seen only after the first clock, the run stops at once,
         # named, its bag kept; the run then goes to a directory of its own.
-        assert "stopped, the steps from now on would not be this run's own" in refused.stderr
+        # (the clock counted among the publishers, or the watch of graph_config.FOREIGN_DISCOVERY_S)
+        assert "raps run: stopped, " in refused.stderr and " not be this run's own" in refused.stderr
         out = tmp_path / "first_after_a_late_discovery"
     else:
         assert refused.returncode == graph_config.EXIT_FOREIGN_BEFORE_START, refused.stderr

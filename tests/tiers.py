@@ -12,6 +12,14 @@ root conftest.py applies them at collection (``mark(items)``):
   module of ``PATH_TIERS``.
 - ``slow``: listed in ``SLOW`` below (measured, ``scripts/test --unit --durations=40``) or in a module
   of ``PATH_TIERS`` marked slow, without any of the above.
+
+``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadgroup``), then the
+``serial`` tests alone. ``mark`` adds:
+
+- ``serial`` to the tests of ``SERIAL``: what they assert holds on a loaded machine but not beside
+  another worker's graph on two cores (a real-time rate, a subscriber keeping up, a deadline);
+- the ``xdist_group`` of the tests of a module that take one of its module-scoped fixtures: they
+  share a worker, so the run they read is made once.
 """
 from __future__ import annotations
 
@@ -46,6 +54,16 @@ SLOW = frozenset({
     "test_sensitivity.py::test_a_sensitivity_report_with_tornado_plots",
     "test_cells_cmd.py::test_raps_cells_reproduces_the_seed_ordering_and_mean_bounds",
     "test_cell_models.py::test_the_fit_recovers_a_known_cell",
+})
+
+# Test node ids (file name::function) run alone, after the parallel workers (the serial marker): wall-clock
+# assertions measured to fail beside another worker's graph (test_default_subscriber: 1 of 1 with -n 2
+# at load 17) or on a real-time rate (live mode at 10 x) or a deadline (15 s to stop 50 nodes).
+SERIAL = frozenset({
+    "test_live.py::test_live_fleet_takes_tasks_through_the_action_and_vda5050",
+    "test_live.py::test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles",
+    "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
+    "test_graph_reliability.py::test_sigterm_during_a_large_start_up_ends_within_15_s",
 })
 
 
@@ -123,8 +141,17 @@ def _tiers_of(item: pytest.Item) -> set[str]:
     return found
 
 
+def _group_of(item: pytest.Item) -> str | None:
+    """The xdist_group of ``item``: its module's when it takes a module-scoped fixture."""
+    info = getattr(item, "_fixtureinfo", None)
+    definitions = info.name2fixturedefs.values() if info is not None else ()
+    if any(defs and defs[-1].scope in ("module", "package", "class") for defs in definitions):
+        return f"module:{item.path}"
+    return None
+
+
 def mark(items: list[pytest.Item]) -> None:
-    """Add the tier markers to the collected ``items`` (pytest_collection_modifyitems)."""
+    """Add the tier markers and the xdist groups to the collected ``items`` (pytest_collection_modifyitems)."""
     for item in items:
         if item.path.suffix != ".py":
             continue
@@ -134,3 +161,10 @@ def mark(items: list[pytest.Item]) -> None:
             item.add_marker(getattr(pytest.mark, tier))
         if not tiers and "timeout" not in present:
             item.add_marker(pytest.mark.timeout(UNIT_TIMEOUT_S))
+        if f"{item.path.name}::{getattr(item, 'originalname', item.name)}" in SERIAL and "serial" not in present:
+            if not tiers:   # scripts/test --unit has no serial run
+                raise pytest.UsageError(f"tests/tiers.py: SERIAL names the unit test {item.nodeid}")
+            item.add_marker(pytest.mark.serial)
+        group = _group_of(item)
+        if group is not None and "xdist_group" not in present:
+            item.add_marker(pytest.mark.xdist_group(group))
