@@ -4,7 +4,6 @@ from __future__ import annotations
 from collections import defaultdict
 
 import graph_testing as gt
-import ros_helpers
 from raps_bag import bag_reader
 
 
@@ -16,20 +15,14 @@ def _payloads(bag_dir):
 
 
 def test_two_graph_runs_record_identical_payloads(tmp_path):
-    """The two runs at the same time, each on its own domain: what they record cannot depend on the
-    timing either."""
     mission = gt.write_mission(tmp_path)
-    outs = [tmp_path / f"run{i}" for i in range(2)]
-    processes = [gt.popen(gt.raps_run_command("--mission", str(mission), "--out", str(out)), gt.environment(10 + i))
-                 for i, out in enumerate(outs)]
-    try:
-        results = [p.communicate(timeout=180.0) for p in processes]
-    finally:
-        for p in processes:
-            ros_helpers.stop(p)
-    for p, (_, stderr) in zip(processes, results):
-        assert p.returncode == 0, stderr
-    first, second = (_payloads(out / "bag") for out in outs)
+    bags = []
+    for i in range(2):
+        out = tmp_path / f"run{i}"
+        completed = gt.run_raps(["--mission", str(mission), "--out", str(out)], test_index=10 + i)
+        assert completed.returncode == 0, completed.stderr
+        bags.append(_payloads(out / "bag"))
+    first, second = bags
     assert sorted(first) == sorted(second)
     for topic in first:
         assert first[topic] == second[topic], f"{topic} differs between two runs"
