@@ -57,9 +57,11 @@ SLOW = frozenset({
 })
 
 # Test node ids (file name::function) run alone, after the parallel workers (the serial marker): wall-clock
-# assertions measured to fail beside another worker's graph (test_default_subscriber: 1 of 1 with -n 2
-# at load 17) or on a real-time rate (live mode at 10 x) or a deadline (15 s to stop 50 nodes).
+# assertions measured to fail beside another worker (test_default_subscriber: 1 of 1 with -n 2 at load
+# 17; the bridge's state count in 4 s of wall time: 1 of 1 at load 20), or on a real-time rate (live
+# mode at 10 x) or a deadline (15 s to stop 50 nodes).
 SERIAL = frozenset({
+    "test_mqtt_bridge.py::test_orders_and_instant_actions_over_mosquitto",
     "test_live.py::test_live_fleet_takes_tasks_through_the_action_and_vda5050",
     "test_live.py::test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles",
     "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
