@@ -16,8 +16,9 @@ root conftest.py applies them at collection (``mark(items)``):
 ``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadgroup``), then the
 ``serial`` tests alone. ``mark`` adds:
 
-- ``serial`` to the tests of ``SERIAL``: what they assert holds on a loaded machine but not beside
-  another worker's graph on two cores (a real-time rate, a subscriber keeping up, a deadline);
+- ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES``: what they assert holds on a loaded
+  machine but not beside another worker on two cores (a real-time rate, a subscriber keeping up, a
+  deadline);
 - the ``xdist_group`` of the tests of a module that take one of its module-scoped fixtures: they
   share a worker, so the run they read is made once.
 """
@@ -60,10 +61,10 @@ SLOW = frozenset({
 # assertions measured to fail beside another worker (test_default_subscriber: 1 of 1 with -n 2 at load
 # 17; the bridge's state count in 4 s of wall time: 1 of 1 at load 20), or on a real-time rate (live
 # mode at 10 x) or a deadline (15 s to stop 50 nodes).
+# Every test of the SERIAL_MODULES (file names) is serial: live mode's graphs step in real time.
+SERIAL_MODULES = frozenset({"test_live.py", "test_live_service.py"})
 SERIAL = frozenset({
     "test_mqtt_bridge.py::test_orders_and_instant_actions_over_mosquitto",
-    "test_live.py::test_live_fleet_takes_tasks_through_the_action_and_vda5050",
-    "test_live.py::test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles",
     "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
     "test_graph_reliability.py::test_sigterm_during_a_large_start_up_ends_within_15_s",
 })
@@ -163,7 +164,9 @@ def mark(items: list[pytest.Item]) -> None:
             item.add_marker(getattr(pytest.mark, tier))
         if not tiers and "timeout" not in present:
             item.add_marker(pytest.mark.timeout(UNIT_TIMEOUT_S))
-        if f"{item.path.name}::{getattr(item, 'originalname', item.name)}" in SERIAL and "serial" not in present:
+        node = f"{item.path.name}::{getattr(item, 'originalname', item.name)}"
+        serial = item.path.name in SERIAL_MODULES or node in SERIAL
+        if serial and "serial" not in present:
             if not tiers:   # scripts/test --unit has no serial run
                 raise pytest.UsageError(f"tests/tiers.py: SERIAL names the unit test {item.nodeid}")
             item.add_marker(pytest.mark.serial)
