@@ -4,8 +4,8 @@ The root conftest.py picks the session's ROS_DOMAIN_ID; here it is leased, so no
 session on this machine uses it meanwhile (another ID is leased when it is taken), and handed down
 to the children (`raps run`, nodes) through an inherited descriptor: a `raps run` on the session's
 domain shares the session's lease instead of being refused. Each parallel worker of scripts/test
-(pytest-xdist) is a session of its own, on a domain of its own (the first takes ROS_DOMAIN_ID, the
-others the lowest free ones). A worker's graph tests run one after the other on it; a test that needs
+(pytest-xdist) is a session of its own, on a domain of its own (ROS_DOMAIN_ID when it is free, else
+the lowest free one). A worker's graph tests run one after the other on it; a test that needs
 a domain of its own leases one (``--domain-id auto``).
 """
 from __future__ import annotations
