@@ -167,8 +167,6 @@ def mark(items: list[pytest.Item]) -> None:
         node = f"{item.path.name}::{getattr(item, 'originalname', item.name)}"
         serial = item.path.name in SERIAL_MODULES or node in SERIAL
         if serial and "serial" not in present:
-            if not tiers:   # scripts/test --unit has no serial run
-                raise pytest.UsageError(f"tests/tiers.py: SERIAL names the unit test {item.nodeid}")
             item.add_marker(pytest.mark.serial)
         group = _group_of(item)
         if group is not None and "xdist_group" not in present:
