@@ -170,7 +170,7 @@ def _report(args: RunOptions, cfg: GraphConfig, plan: RunPlan, result: Any, out_
         try:
             reports[ns] = run_report.write_report(out_dir, cfg, ns, series, plan.mission.name, notes=notes_ns,
                                                   day=day)
-        except run_report.report.UnwrittenFiles as unwritten:   # a full disk: the KPIs are still printed
+        except run_report.analysis_report.UnwrittenFiles as unwritten:   # a full disk: the KPIs are still printed
             for line in unwritten.lines():
                 print(f"raps run: {line}", file=sys.stderr)
             status = status or run_checks.EXIT_RESULT_CHECK
