@@ -22,8 +22,6 @@ import random
 import sys
 from pathlib import Path
 
-import pytest
-
 ROOT = Path(__file__).resolve().parent
 SOURCE_DIRS = (*sorted(p.parent for p in (ROOT / 'src').glob('*/setup.py')), ROOT / 'tests')
 
@@ -54,9 +52,7 @@ if 'ROS_DOMAIN_ID' not in os.environ:
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
-@pytest.hookimpl(tryfirst=True)
 def pytest_collection_modifyitems(config, items) -> None:
-    """The tier markers of pytest.ini (graph, broker, cluster, slow) and the xdist groups: tests/tiers.py.
-    First, before pytest-xdist's worker reads the groups."""
+    """The tier markers of pytest.ini (graph, broker, cluster, slow, serial): tests/tiers.py."""
     import tiers
     tiers.mark(items)

@@ -13,14 +13,10 @@ root conftest.py applies them at collection (``mark(items)``):
 - ``slow``: listed in ``SLOW`` below (measured, ``scripts/test --unit --durations=40``) or in a module
   of ``PATH_TIERS`` marked slow, without any of the above.
 
-``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadgroup``), then the
-``serial`` tests alone. ``mark`` adds:
-
-- ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES``: what they assert holds on a loaded
-  machine but not beside another worker on two cores (a real-time rate, a subscriber keeping up, a
-  deadline);
-- the ``xdist_group`` of the tests of a module that take one of its module-scoped fixtures: they
-  share a worker, so the run they read is made once.
+``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadfile``), then the
+``serial`` tests alone: ``mark`` adds ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES``,
+what they assert holds on a loaded machine but not beside another worker on two cores (a real-time
+rate, a subscriber keeping up, a deadline).
 """
 from __future__ import annotations
 
@@ -144,17 +140,8 @@ def _tiers_of(item: pytest.Item) -> set[str]:
     return found
 
 
-def _group_of(item: pytest.Item) -> str | None:
-    """The xdist_group of ``item``: its module's when it takes a module-scoped fixture."""
-    info = getattr(item, "_fixtureinfo", None)
-    definitions = info.name2fixturedefs.values() if info is not None else ()
-    if any(defs and defs[-1].scope in ("module", "package", "class") for defs in definitions):
-        return f"module:{item.path}"
-    return None
-
-
 def mark(items: list[pytest.Item]) -> None:
-    """Add the tier markers and the xdist groups to the collected ``items`` (pytest_collection_modifyitems)."""
+    """Add the tier and serial markers to the collected ``items`` (pytest_collection_modifyitems)."""
     for item in items:
         if item.path.suffix != ".py":
             continue
@@ -168,6 +155,3 @@ def mark(items: list[pytest.Item]) -> None:
         serial = item.path.name in SERIAL_MODULES or node in SERIAL
         if serial and "serial" not in present:
             item.add_marker(pytest.mark.serial)
-        group = _group_of(item)
-        if group is not None and "xdist_group" not in present:
-            item.add_marker(pytest.mark.xdist_group(group))
