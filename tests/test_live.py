@@ -4,8 +4,10 @@
 raps_fleet tests' fixture), the real node graph and its task servers. Through the ``task`` action: v1
 drives to 40 m and works there (completed, feedback checked), v2 drives towards 400 m and is cancelled
 under way (it stops and holds), v3 charges at the depot it stands at to half a point above its SOC
-(completed: the charger's power reached the pack). Then v3 gets a VDA 5050 order over MQTT, a drive to
-30 m with a work action, and completes it. SIGINT ends the run (exit status 130); the bag holds every vehicle's
+(completed: the charger's power reached the pack). Then an outside VDA 5050 master (vda5050-sdk's
+MasterClient) checks v3's maps and sends it an order over MQTT, a drive to 30 m with a work action, and
+sees it finished. Goals without the run's fleet token are rejected; the SROS2 policy grants every node
+what it uses. SIGINT ends the run (exit status 130); the bag holds every vehicle's
 steps, its task commands and the diagnostics, and every MQTT message the bridge sent validates
 against the official schemas.
 """
@@ -15,6 +17,7 @@ import importlib.util
 import json
 import math
 import signal
+import sys
 import threading
 import time
 from datetime import datetime
@@ -35,7 +38,7 @@ from rclpy.serialization import deserialize_message  # noqa: E402
 from diagnostic_msgs.msg import DiagnosticArray  # noqa: E402
 
 from raps_bag import bag_reader  # noqa: E402
-from raps_fleet import vda5050  # noqa: E402
+from raps_fleet import sros2_policy, vda5050  # noqa: E402
 from raps_fleet.spinning import PoolExecutor, SpinThread  # noqa: E402
 
 # The raps_fleet tests' broker fixture and schema validation, reused (not a package: loaded by path).
@@ -44,9 +47,16 @@ _spec = importlib.util.spec_from_file_location(
 fleet_fixtures = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(fleet_fixtures)
 mosquitto = fleet_fixtures.mosquitto
+_spec = importlib.util.spec_from_file_location(
+    "raps_fleet_outside_master", gt.ROOT / "src" / "raps_fleet" / "test" / "outside_master.py")
+outside_master = importlib.util.module_from_spec(_spec)
+sys.modules[_spec.name] = outside_master          # dataclasses look their module up there
+_spec.loader.exec_module(outside_master)
 
 TEST_INDEX = 70
 RATE = 10.0
+# The fleet token of both runs: goals without it are rejected (raps_bringup.graph.fleet_token).
+FLEET_TOKEN = "live-test-fleet-token"
 # v3 charges this much above its SOC (BMS estimate) when the task is sent: ~0.35 kWh, ~20 s at the depot.
 CHARGE_SOC = 0.005
 FLEET = """\
@@ -120,15 +130,17 @@ class Fleet:
         self.executor.add_node(self.node)
         self.spin = SpinThread(self.executor)
 
-    def send(self, vehicle: str, task_id: str, steps: list[TaskStep]) -> tuple[object, list]:
-        """(goal handle, feedback list) once the goal is accepted."""
+    def send(self, vehicle: str, task_id: str, steps: list[TaskStep], token: str = FLEET_TOKEN,
+             accepted: bool = True) -> tuple[object, list]:
+        """(goal handle, feedback list) once the goal is answered, accepted (or, with ``accepted`` false,
+        rejected)."""
         feedback: list = []
         client = self.clients[vehicle]
         assert client.wait_for_server(timeout_sec=30.0), f"no task action server of {vehicle}"
-        future = client.send_goal_async(Task.Goal(task_id=task_id, steps=steps),
+        future = client.send_goal_async(Task.Goal(task_id=task_id, steps=steps, fleet_token=token),
                                         feedback_callback=lambda msg: feedback.append(msg.feedback))
-        handle = wait_for(lambda: future.done() and future.result(), 30.0, f"{vehicle} to take {task_id}")
-        assert handle.accepted
+        handle = wait_for(lambda: future.done() and future.result(), 30.0, f"{vehicle} to answer {task_id}")
+        assert handle.accepted is accepted, (task_id, token)
         return handle, feedback
 
     def close(self) -> None:
@@ -137,6 +149,26 @@ class Fleet:
             client.destroy()
         self.node.destroy_node()
         self.context.try_shutdown()
+
+
+def ungranted(node, policy: str) -> list[tuple[str, str, str]]:
+    """(node, what, name) of every topic, service and action a node of the live graph uses that the
+    SROS2 policy (raps_fleet.sros2_policy) does not grant its profile in the vehicle enclave."""
+    missing = []
+    for name, ns in node.get_node_names_and_namespaces():
+        if name == node.get_name():
+            continue
+        uses = [("publish", t) for t, _ in node.get_publisher_names_and_types_by_node(name, ns)]
+        uses += [("subscribe", t) for t, _ in node.get_subscriber_names_and_types_by_node(name, ns)]
+        uses += [("reply", t) for t, _ in node.get_service_names_and_types_by_node(name, ns)]
+        uses += [("request", t) for t, _ in node.get_client_names_and_types_by_node(name, ns)]
+        for kind, topic in uses:
+            if "/_action/" in topic:       # an action's topics and services: the action, served or called
+                topic = topic.split("/_action/")[0]
+                kind = "execute" if kind in ("publish", "reply") else "call"
+            if not sros2_policy.grants(policy, sros2_policy.VEHICLE_ENCLAVE, name, kind, topic):
+                missing.append((f"{ns.rstrip('/')}/{name}", kind, topic))
+    return sorted(set(missing))
 
 
 def result_of(handle, timeout_s: float):
@@ -164,11 +196,19 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
     fleet_file.write_text(FLEET)
     out = tmp_path / "live"
     env = gt.environment(TEST_INDEX)
+    env["RAPS_FLEET_TOKEN"] = FLEET_TOKEN          # raps_bringup.graph.fleet_token: the environment's
     run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
                                        "--vda5050", f"mqtt://127.0.0.1:{mosquitto}", "--out", str(out)), env)
     master = Master(mosquitto, "v3")
     fleet = Fleet(int(env["ROS_DOMAIN_ID"]))
     try:
+        # The SROS2 policy grants every node of the graph what it uses (the orchestrator, the lockstep
+        # nodes, the task servers).
+        wait_for(lambda: fleet.clients["v1"].wait_for_server(timeout_sec=1.0), 30.0, "v1's task server")
+        assert ungranted(fleet.node, sros2_policy.policy_xml()) == []
+        # Only goals with the run's fleet token are taken: none, or another one, is rejected.
+        fleet.send("v1", "no-token", [drive(40.0)], token="", accepted=False)
+        fleet.send("v1", "wrong-token", [drive(40.0)], token=FLEET_TOKEN + "x", accepted=False)
         # v1 drives out and works; v2 is cancelled under way; v3 starts charging at the depot.
         h1, fb1 = fleet.send("v1", "work-40", [drive(40.0), TaskStep(kind=TaskStep.KIND_WORK, duration_s=5.0,
                                                                      equipment_power_w=3000.0)])
@@ -181,25 +221,11 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
         h2.cancel_goal_async()
         r1, r2, r3 = result_of(h1, 60.0), result_of(h2, 30.0), result_of(h3, 60.0)
 
-        # v3: a VDA 5050 order to 30 m with a work action there, from a master that checks the vehicle's
-        # maps first (VDA 5050 §6.7.1): the order's mapId must be ENABLED on the vehicle.
-        _, state = wait_for(lambda: master.messages("state"), 10.0, "v3's VDA 5050 state")[-1]
-        assert [(m["mapId"], m["mapStatus"]) for m in state["maps"]] == [("site", "ENABLED")], state.get("maps")
-        work = {"actionId": "w1", "actionType": "work", "blockingType": "HARD",
-                "actionParameters": [{"key": "duration", "value": 5.0}, {"key": "equipmentPower", "value": 2000.0}]}
-        master.send("order", {"orderId": "o1", "orderUpdateId": 0,
-                              "nodes": [node_at("n0", 0, 0.0), node_at("n1", 2, 30.0, [work])],
-                              "edges": [{"edgeId": "e01", "sequenceId": 1, "released": True, "startNodeId": "n0",
-                                         "endNodeId": "n1", "actions": []}]})
-
-        def order_done():
-            for _, state in reversed(master.messages("state")):
-                if state["orderId"] == "o1":
-                    actions = {a["actionId"]: a["actionStatus"] for a in state["actionStates"]}
-                    return state if not state["nodeStates"] and actions.get("w1") == "FINISHED" else None
-            return None
-
-        final = wait_for(order_done, 60.0, "v3 to finish the VDA 5050 order")
+        # v3: a VDA 5050 order to 30 m with a work action there, from a master nobody in this project
+        # wrote (vda5050-sdk's MasterClient), which checks the vehicle's maps first (VDA 5050 §6.7.1):
+        # it refuses to send an order on a map the vehicle lacks, then sends one on its ENABLED map.
+        outcome = outside_master.dispatch_and_finish(f"mqtt://127.0.0.1:{mosquitto}", "v3", x_m=30.0,
+                                                     duration_s=5.0, timeout_s=60.0)
     finally:
         fleet.close()
         master.close()
@@ -227,7 +253,9 @@ def test_live_fleet_takes_tasks_through_the_action_and_vda5050(tmp_path, mosquit
     # (median 0.28) of the 0.35 nominal; 0.08 (median 0.16) published as estimated, 0.083 in one run here.
     assert r3.energy_charged_kwh > 0.1 and r3.soc_end >= soc3 + CHARGE_SOC - 1e-9 and r3.distance_m < 0.5
     assert any(f.phase == Task.Feedback.PHASE_CHARGING for f in fb3)
-    assert final["lastNodeId"] == "n1" and not final["driving"]
+    assert "no-such-map" in outcome.refused_unknown_map and outcome.maps == [("site", "ENABLED")]
+    assert outcome.accepted and outcome.final.order_id == "sdk-1" and outcome.errors == [], outcome
+    assert outcome.final.last_node_id == "station" and not outcome.final.node_states and not outcome.final.driving
 
     bag = out / "bag"
     series = {v: bag_reader.read_series(bag, f"/{v}")[0] for v in ("v1", "v2", "v3")}
@@ -275,9 +303,15 @@ def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles
     fleet_file.write_text(FLEET.replace("start_soc: 0.5", "start_soc: 0.33"))
     out = tmp_path / "live"
     env = gt.environment(TEST_INDEX)
-    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed",
-                                       "--out", str(out)), env)
+    token_file = tmp_path / "fleet_token"
+    token_file.write_text(FLEET_TOKEN + "\n")
+    # The large-fleet layout (--composed 2): two containers, the task servers in two task_server_host processes.
+    run = gt.popen(gt.raps_run_command("--live", "--rate", str(RATE), "--fleet", str(fleet_file), "--composed", "2",
+                                       "--fleet-token-file", str(token_file), "--out", str(out)), env)
+    manager_params = tmp_path / "manager.yaml"       # the manager's token, from a file as the vehicles'
+    manager_params.write_text(f'/**:\n  ros__parameters:\n    fleet_token: "{FLEET_TOKEN}"\n')
     manager = [str(gt.ros_helpers.installed_executable("raps_fleet", "example_fleet_manager")), "--ros-args",
+               "--params-file", str(manager_params),
                "-p", "vehicles:=[v1, v2, v3]", "-p", "work_chainage_m:=[60.0, 120.0, 180.0]",
                "-p", "work_duration_s:=[10.0, 10.0, 10.0]", "-p", "work_equipment_power_w:=[3000.0, 3000.0, 3000.0]",
                # v3 (estimate 0.332 at the start) charges 0.004: ~5 s at RATE, inside the work orders' time.
@@ -290,6 +324,9 @@ def test_the_example_fleet_manager_dispatches_work_and_charging_to_live_vehicles
             run.send_signal(signal.SIGINT)
         stdout, stderr = run.communicate(timeout=60)
     assert fm.returncode == 0 and run.returncode == 128 + signal.SIGINT, stderr[-3000:]
+    assert sorted(p.name for p in (out / "logs").iterdir()) == [
+        "group0_raps_container.log", "group0_task_server_host.log", "group1_raps_container.log",
+        "group1_task_server_host.log"]
     completed = [line for line in log.splitlines() if " completed " in line]
     assert sum(f"-w{i} completed" in line for line in completed for i in (1, 2, 3)) == 3, log
     assert any(line.split("]: ")[-1].startswith("v3: v3-charge") for line in completed), log

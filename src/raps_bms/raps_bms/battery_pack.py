@@ -50,6 +50,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from raps_bms.table_lookup import table_value
 from raps_core.parameters import param, validate
 
 SECONDS_PER_HOUR = 3600.0
@@ -285,6 +286,8 @@ class BatteryPack:
         soc[0] = OCV_TABLE_FLOOR_SOC
         self.ocv_table_soc = soc
         self.ocv_table_v = np.array([zero_current_voltage_v(params, params.capacity_ah * (1.0 - s)) for s in soc])
+        self._ocv_soc: list[float] = self.ocv_table_soc.tolist()
+        self._ocv_v: list[float] = self.ocv_table_v.tolist()
         # Memo of the last step length's gains and of the last capacity's eq. 9/10 coefficients: the
         # hot loop asks for the same dt every step and for the same it_k in the limits of step k and
         # the solve of step k+1. Pure functions of their argument, so the state stays caller-owned.
@@ -303,7 +306,7 @@ class BatteryPack:
     def ocv_v(self, soc: float) -> float:
         """Rested open-circuit voltage [V] at ``soc``: the table for Rint, eq. 9 at i* = 0 for Li-ion."""
         if self._rint:
-            return float(np.interp(soc, self.ocv_table_soc, self.ocv_table_v))
+            return table_value(soc, self._ocv_soc, self._ocv_v)
         return zero_current_voltage_v(self.params, self.params.capacity_ah * (1.0 - min(max(soc, 0.005), 1.0)))
 
     def filter_gains(self, dt_s: float) -> tuple[float, float]:
