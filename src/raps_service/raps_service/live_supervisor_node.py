@@ -20,13 +20,14 @@ from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as 
 from raps_msgs.msg import WheelDemand as WheelDemandMsg
 
 from raps_core import signals
-from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK
-from raps_lockstep.node import LockstepNode, main as lockstep_main, signal_input, signal_output
+from raps_lockstep.node import signal_input, signal_output
+from raps_lockstep.node_main import main_of
 from raps_service import components
 from raps_service.live_supervisor import LiveSupervisor
 from raps_service.live_vehicle_node import hold_task_command
+from raps_service.service_node import ServiceNode
 from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
 
 
@@ -62,11 +63,10 @@ class LiveSupervisorMonitor(diagnostics.Monitor):
         self.unserved.reported()
 
 
-class LiveSupervisorNode(LockstepNode):
+class LiveSupervisorNode(ServiceNode):
     """Thin wrapper around :class:`raps_service.live_supervisor.LiveSupervisor`."""
 
-    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
-    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
+    MONITOR = LiveSupervisorMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -83,12 +83,8 @@ class LiveSupervisorNode(LockstepNode):
     def make_component(self, params: Mapping[str, Any]) -> LiveSupervisor:
         return components.live_supervisor(params)
 
-    def make_monitor(self, params: Mapping[str, Any]) -> LiveSupervisorMonitor:
-        return LiveSupervisorMonitor(self.dt_s)
 
-
-def main(args=None) -> int:
-    return lockstep_main(LiveSupervisorNode, args)
+main = main_of(LiveSupervisorNode)
 
 
 if __name__ == "__main__":

@@ -24,11 +24,12 @@ from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPo
 from tf2_msgs.msg import TFMessage
 
 from raps_core import cdr, signals
-from raps_core.parameters import BACKWARD_STEP_S_RANGE
 from raps_lockstep import diagnostics, robot_model
-from raps_lockstep.node import LockstepNode, Output, main as lockstep_main, signal_output
+from raps_lockstep.node import LockstepNode, Output, signal_output
+from raps_lockstep.node_main import main_of
 from raps_service import components
 from raps_service.live_vehicle import LiveVehicle
+from raps_service.service_node import ServiceNode
 from raps_service.service_signals import WheelDemand
 
 TASK_COMMAND_TOPIC = "task/command"
@@ -66,11 +67,8 @@ class LiveVehicleMonitor(diagnostics.Monitor):
         status.value("wheel_power_w", demand.wheel_power_w)
 
 
-class LiveVehicleNode(LockstepNode):
+class LiveVehicleNode(ServiceNode):
     """Thin wrapper around :class:`raps_service.live_vehicle.LiveVehicle`."""
-
-    STEP_S_RANGE = BACKWARD_STEP_S_RANGE
-    DEFAULT_VEHICLE = "service_van"   # started bare: the service van's parameters
 
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
@@ -95,8 +93,7 @@ class LiveVehicleNode(LockstepNode):
         return LiveVehicleMonitor()
 
 
-def main(args=None) -> int:
-    return lockstep_main(LiveVehicleNode, args)
+main = main_of(LiveVehicleNode)
 
 
 if __name__ == "__main__":
