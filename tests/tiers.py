@@ -12,6 +12,11 @@ root conftest.py applies them at collection (``mark(items)``):
   module of ``PATH_TIERS``.
 - ``slow``: listed in ``SLOW`` below (measured, ``scripts/test --unit --durations=40``) or in a module
   of ``PATH_TIERS`` marked slow, without any of the above.
+
+``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadfile``), then the
+``serial`` tests alone: ``mark`` adds ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES``,
+what they assert holds on a loaded machine but not beside another worker on two cores (a real-time
+rate, a subscriber keeping up, a deadline).
 """
 from __future__ import annotations
 
@@ -46,6 +51,18 @@ SLOW = frozenset({
     "test_sensitivity.py::test_a_sensitivity_report_with_tornado_plots",
     "test_cells_cmd.py::test_raps_cells_reproduces_the_seed_ordering_and_mean_bounds",
     "test_cell_models.py::test_the_fit_recovers_a_known_cell",
+})
+
+# Test node ids (file name::function) run alone, after the parallel workers (the serial marker): wall-clock
+# assertions measured to fail beside another worker (test_default_subscriber: 1 of 1 with -n 2 at load
+# 17; the bridge's state count in 4 s of wall time: 1 of 1 at load 20), or on a real-time rate (live
+# mode at 10 x) or a deadline (15 s to stop 50 nodes).
+# Every test of the SERIAL_MODULES (file names) is serial: live mode's graphs step in real time.
+SERIAL_MODULES = frozenset({"test_live.py", "test_live_service.py"})
+SERIAL = frozenset({
+    "test_mqtt_bridge.py::test_orders_and_instant_actions_over_mosquitto",
+    "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
+    "test_graph_reliability.py::test_sigterm_during_a_large_start_up_ends_within_15_s",
 })
 
 
@@ -124,7 +141,7 @@ def _tiers_of(item: pytest.Item) -> set[str]:
 
 
 def mark(items: list[pytest.Item]) -> None:
-    """Add the tier markers to the collected ``items`` (pytest_collection_modifyitems)."""
+    """Add the tier and serial markers to the collected ``items`` (pytest_collection_modifyitems)."""
     for item in items:
         if item.path.suffix != ".py":
             continue
@@ -134,3 +151,7 @@ def mark(items: list[pytest.Item]) -> None:
             item.add_marker(getattr(pytest.mark, tier))
         if not tiers and "timeout" not in present:
             item.add_marker(pytest.mark.timeout(UNIT_TIMEOUT_S))
+        node = f"{item.path.name}::{getattr(item, 'originalname', item.name)}"
+        serial = item.path.name in SERIAL_MODULES or node in SERIAL
+        if serial and "serial" not in present:
+            item.add_marker(pytest.mark.serial)
