@@ -261,8 +261,10 @@ def benchmark(sizes: dict[Any, Sequence[int]] | None = None, *, every_size: bool
                     break
             held = [r["vehicles"] for r in runs if r["held"]]
             first, last = runs[0], runs[-1]
+            # The slope between the smallest and the largest size (what one more vehicle costs); a
+            # single size gives the mean (the shared part spread over its vehicles).
             per_vehicle = ((last["peak_pss_mib"] - first["peak_pss_mib"]) / (last["vehicles"] - first["vehicles"])
-                           if last["vehicles"] > first["vehicles"] else first["peak_pss_mib"])
+                           if last["vehicles"] > first["vehicles"] else first["peak_pss_mib"] / first["vehicles"])
             figures[f"{name}_vehicles_held_at_real_time"] = max(held, default=0)
             figures[f"{name}_memory_per_vehicle_mib"] = per_vehicle
             figures[f"{name}_peak_pss_mib_at_{last['vehicles']}"] = last["peak_pss_mib"]
