@@ -33,7 +33,7 @@ FIGURES: dict[tuple[str, str], tuple[str, str]] = {
     ("study", "dask_vs_pool_2_pct"): ("+12 to +32 % (2026-12-15)", "<= 10 %"),
     ("study", "task_overhead_cpu_pct"): ("+0 to 2 % (2026-12-15)", "<= 5 %"),
     ("fleet", "composed_memory_per_vehicle_mib"): ("72 MiB (README)", "50 vehicles < 4 GB"),
-    ("fleet", "live_grouped_2_vehicles_held_at_real_time"): ("50 at 0.25 s, 25 at 0.1 s, load ~20 (2026-12-24)",
+    ("fleet", "live_grouped_2_vehicles_held_at_real_time"): ("100 at 0.25 s, quiet machine (2026-12-24)",
                                                              "100, each with task server and VDA 5050 bridge"),
     ("fleet", "live_grouped_2_memory_per_vehicle_mib"): ("16 MiB, 1.8 GB at 100 (2026-12-24)", "100 vehicles < 4 GB"),
 }
