@@ -8,7 +8,7 @@ import stat
 import pytest
 import yaml
 
-from raps_bringup.graph import fleet_token, graph_processes, live
+from raps_bringup.graph import fleet_token, graph_processes, live, service_live
 from raps_bringup.run.options import RunOptions
 
 
@@ -40,3 +40,19 @@ def test_task_servers_read_the_token_from_a_private_file_not_their_command_line(
         assert "s3cret-fleet" not in " ".join(process.command)
         assert process.command.count(str(token_file)) == (1 if composed is None else len(
             [a for a in process.command if a == "--vehicle"]))
+
+
+def test_the_service_vehicles_task_servers_take_the_token_too(tmp_path):
+    token = tmp_path / "token"
+    token.write_text("van-fleet\n")
+    args = RunOptions(live=True, vehicle="service_van", vehicles=2, fleet_token_file=str(token))
+    cfg = service_live.config_for(args, service_live.vehicles_of(args), tmp_path / "run")
+    token_file = tmp_path / "run" / fleet_token.PARAMS_NAME
+    assert yaml.safe_load(token_file.read_text()) == {"/**": {"ros__parameters": {"fleet_token": "van-fleet"}}}
+    processes = graph_processes.side_processes(cfg)
+    assert len(processes) == 2
+    for process in processes:
+        assert "van-fleet" not in " ".join(process.command) and str(token_file) in process.command
+    with pytest.raises(ValueError, match="cannot be read"):
+        service_live.config_for(RunOptions(live=True, vehicle="service_van", fleet_token_file=str(tmp_path / "no")),
+                                service_live.vehicles_of(args), tmp_path / "run2")

@@ -26,7 +26,7 @@ from typing import Any, Mapping
 
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery, shutdown
-from raps_bringup.graph import graph_processes
+from raps_bringup.graph import fleet_token, graph_processes
 from raps_bringup.graph.graph_config import GraphConfig, SideNode
 from raps_bringup.graph.graph_run import run_graph
 from raps_bringup.run import overrides, run_checks
@@ -191,6 +191,8 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
     sides = []
+    token = fleet_token.token_of(args.fleet_token_file)
+    token_params = (fleet_token.write_params(token, out_dir),) if token else ()
     for v in vehicles:
         directory = out_dir / "vehicles" / graph_processes.log_name(v.namespace)
         params_file = node_parameters.write(v.config, directory / "parameters.yaml", v.config.name).resolve()
@@ -206,8 +208,8 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
             parameters["task_list"] = str(task_file)
         if args.vda5050:
             parameters["vda5050.broker_url"] = args.vda5050
-        sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), service_fleet_file()),
-                              parameters))
+        sides.append(SideNode(TASK_SERVER, v.namespace,
+                              (params_file, default_fleet_file(), service_fleet_file(), *token_params), parameters))
     first = vehicles[0]
     return GraphConfig(
         params_file=files[first.namespace], step_s=float(first.config.step_s),
