@@ -112,6 +112,20 @@ def started(command: Sequence[str], env: Mapping[str, str] | None = None,
                 stream.close()
 
 
+def read_until(process: subprocess.Popen, expected: str) -> list[str]:
+    """Read ``process``'s stdout up to the line ``expected``; the lines before it, returned, are what
+    the middleware logs there (Fast DDS writes its errors to stdout, e.g. a shared-memory port another
+    participant holds, which it then works around). Fails naming them and stderr at end of file."""
+    before: list[str] = []
+    for line in iter(process.stdout.readline, ''):
+        if line.strip() == expected:
+            return before
+        before.append(line)
+    err = process.stderr.read() if process.stderr is not None else ''
+    raise AssertionError(f'{process.args!r} ended (rc {process.wait()}) before printing {expected!r}; '
+                         f'stdout: {"".join(before)[-2000:]} stderr: {err[-2000:]}')
+
+
 def run(command: Sequence[str], timeout_s: float, env: Mapping[str, str] | None = None,
         cwd: Path = ROOT) -> subprocess.CompletedProcess:
     """Run ``command`` to completion in the built environment; on timeout stop it and raise."""

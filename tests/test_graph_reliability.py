@@ -111,7 +111,7 @@ def test_runs_on_one_domain_never_corrupt_each_other(tmp_path):
     out = tmp_path / "first"
     real_wait = {k: v for k, v in env.items() if k != graph_config.FOREIGN_DISCOVERY_ENV}
     with ros_helpers.started(ros_helpers.python_command(CLOCK_PUBLISHER), env=env) as clock:
-        assert clock.stdout.readline().strip() == "publishing"
+        ros_helpers.read_until(clock, "publishing")
         refused = ros_helpers.run(gt.raps_run_command("--mission", str(mission), "--out", str(out)),
                                   120.0, env=real_wait)
     assert f"another process publishes /clock on ROS domain {domain}" in refused.stderr

@@ -58,7 +58,7 @@ def test_bag_holds_the_bytes_published_on_the_topics(tmp_path, options, listener
     env[ros_helpers.FOREIGN_DISCOVERY_ENV] = "4"
     with ros_helpers.started(ros_helpers.python_command(LISTENER) + [str(heard), listener_qos],
                              env=env) as listener:
-        assert listener.stdout.readline().strip() == "listening"
+        ros_helpers.read_until(listener, "listening")
         completed = ros_helpers.run(gt.raps_run_command("--mission", str(mission), "--out", str(tmp_path / "run"),
                                                         *options), 180.0, env=env)
         assert completed.returncode == 0, completed.stderr
