@@ -27,9 +27,17 @@ Consistency (src/raps_bms/test/test_soc_estimator.py): over 20 real packs drawn 
 states, its NEES stays in the 95 % χ² band. Near the knee (SOC above ~97 %) the voltage is far from
 linear over the estimate's spread and a linearised update, once the estimate strays there, takes the
 steep slope for certainty (σ 6 % -> 0.4 % at 4.6 % off); there the update runs on a SOC grid
-(:mod:`raps_bms.soc_grid`). Known limit: started at 0.94-0.98 the run-averaged NEES is still ~2-3
-(time-mean NEES of 20 drawn packs; 15-45 before the grid), σ about 1.6 times too small: the Gaussian
-summary of a posterior bounded by the knee above and flat below it.
+(:mod:`raps_bms.soc_grid`). Known limit, measured (src/raps_bms/test/near_full_diagnosis.py): started
+at 0.94-0.98 the time-mean NEES of 20 drawn packs is 2.9 (95 % band 0.48-1.71; 15-45 before the grid).
+The wake-up estimate is consistent there (NEES 1.2 over 400 draws), and so are the linearised updates;
+the excess is made by the first one to three grid updates at the first load (+1.2 NEES per pack in the
+first 10 s, ~0 after). The wake-up posterior is one-sided (cut by the knee); its Gaussian summary puts
+~5 % of its mass above SOC 1 and has a SOC-offset regression 1.3 times the OCV slope at its mean, so the
+grid's offset along the OCV curve misfits the SOCs near the knee and the SOC 1 bound is applied again:
+the estimate moves 0.4 σ away from the truth (13 of 14 packs) and σ shrinks by a quarter. Not model
+mismatch (NEES 2.3 with the real pack equal to the datasheet) nor process noise (2.9 without the random
+walks). The remedy is a SOC posterior kept non-Gaussian between updates (the grid carried, not
+re-summarised each time).
 
 Initial estimate (as a BMS does at wake-up): the rest voltage, averaged over ``rest_samples``
 readings, read through the model's OCV curve: the mean and covariance of (SOC, d) given that reading

@@ -115,7 +115,7 @@ def test_a_30_percent_wrong_start_is_covered_and_pulled_back(error):
     clipped at SOC 1, +5 % off: less than the plateau resolves near the top (the 0.5 V OCV offset σ is
     ~10 % of SOC at ~5 V per unit), so it is not asked to halve that; it must not be pinned by the knee
     of the curve, where the linearised update settled 4.6 % off with σ 0.44 % (11 σ; inside 3 σ in 1
-    of 20 seeds, the grid update in 17). Measured: -7.7 % at 10 min, σ 3.5 %, at most 2.25 σ off."""
+    of 20 seeds, the grid update in 18: near_full_diagnosis.py starts). Measured: -7.7 % at 10 min, σ 3.5 %, at most 2.25 σ off."""
     bms = Bms(BatteryParams(), BmsParams(initial_soc_error=error, ekf_initial_soc_std=0.3))
     errors, stds, _, _ = shift(bms, 600)
     assert abs(errors[0]) >= 0.04
@@ -130,7 +130,8 @@ def test_nees_near_a_full_pack_is_bounded():
     """20 real packs (as in the NEES test) started at 94-98 %, where the knee of the OCV curve bounds
     the posterior above: the linearised update's estimate, once in the knee, took its slope for
     certainty (time-mean NEES 102 over these 20 min); with the grid update there (raps_bms.soc_grid)
-    it is 2.9. Still above the 95 % band's 1.71: the known limit in raps_bms.soc_estimator's docstring."""
+    it is 2.9. Still above the 95 % band's 1.71: the known limit in raps_bms.soc_estimator's docstring
+    (its cause measured by near_full_diagnosis.py: the first grid updates after the wake-up)."""
     rng = np.random.default_rng(1)
     nominal = BmsParams()
     nees = []
