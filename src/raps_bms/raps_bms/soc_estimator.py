@@ -24,20 +24,11 @@ walk the estimate along the plateau while its σ shrank. LiFePO4's flat OCV (~6-
 between 95 % and 80 %, 17 V from 90 % to 20 %) makes the voltage a weak SOC sensor mid-range, weaker
 still with an unknown offset d: the filter then mostly counts coulombs and says so in its σ.
 Consistency (src/raps_bms/test/test_soc_estimator.py): over 20 real packs drawn from the σs the BMS
-states, its NEES stays in the 95 % χ² band. Near the knee (SOC above ~97 %) the voltage is far from
-linear over the estimate's spread and a linearised update, once the estimate strays there, takes the
-steep slope for certainty (σ 6 % -> 0.4 % at 4.6 % off); there the update runs on a SOC grid
-(:mod:`raps_bms.soc_grid`). Known limit, measured (src/raps_bms/test/near_full_diagnosis.py): started
-at 0.94-0.98 the time-mean NEES of 20 drawn packs is 2.9 (95 % band 0.48-1.71; 15-45 before the grid).
-The wake-up estimate is consistent there (NEES 1.2 over 400 draws), and so are the linearised updates;
-the excess is made by the first one to three grid updates at the first load (+1.2 NEES per pack in the
-first 10 s, ~0 after). The wake-up posterior is one-sided (cut by the knee); its Gaussian summary puts
-~5 % of its mass above SOC 1 and has a SOC-offset regression 1.3 times the OCV slope at its mean, so the
-grid's offset along the OCV curve misfits the SOCs near the knee and the SOC 1 bound is applied again:
-the estimate moves 0.4 σ away from the truth (13 of 14 packs) and σ shrinks by a quarter. Not model
-mismatch (NEES 2.3 with the real pack equal to the datasheet) nor process noise (2.9 without the random
-walks). The remedy is a SOC posterior kept non-Gaussian between updates (the grid carried, not
-re-summarised each time).
+states, its NEES stays in the 95 % χ² band, mid-range and near full. Near the knee (SOC above ~97 %)
+the posterior is one-sided (cut by the knee): a linearised update takes the steep slope for certainty
+(σ 6 % -> 0.4 % at 4.6 % off), a Gaussian laid out again at every update misfits it (the measured
+cause: :mod:`raps_bms.soc_mixture`). So where the model is not linear over ±4 σ (EXPAND_SIGMAS; from
+the wake-up on) the estimate is a mixture along SOC carried between updates, the Gaussian filter after.
 
 Initial estimate (as a BMS does at wake-up): the rest voltage, averaged over ``rest_samples``
 readings, read through the model's OCV curve: the mean and covariance of (SOC, d) given that reading
@@ -56,7 +47,9 @@ from typing import Final
 
 from raps_bms.battery_pack import BatteryPack
 from raps_bms.soc_covariance import kalman_gain, propagate
-from raps_bms.soc_grid import grid_update
+from raps_bms.soc_measurement import analytic_measurement
+from raps_bms import soc_mixture
+from raps_bms.soc_mixture import EXPAND_SIGMAS, MIXTURE_POINTS, SocMixture
 
 SOC_PROBE: Final = 1e-4
 # The wake-up estimate weighs SOCs on a grid of OCV_GRID_POINTS over [OCV_SOC_MIN, 1] (eq. 9 diverges
@@ -70,9 +63,9 @@ MAX_INITIAL_SOC_STD: Final = 0.5
 _SIGMA_POINT: Final = math.sqrt(3.0)
 _W1: Final = 1.0 / 6.0
 _W0 = 2.0 / 3.0
-# Where the sigma points' curvature spread of h exceeds this share of the measurement variance, the
-# Gaussian update's linearisation no longer holds over the estimate's spread: update on a SOC grid
-# (raps_bms.soc_grid).
+# Where the curvature spread of h over ±EXPAND_SIGMAS σ exceeds this share of the measurement variance,
+# the Gaussian update's linearisation no longer holds over the estimate's spread: a mixture along SOC
+# (raps_bms.soc_mixture) carries the estimate until it holds again.
 NONLINEAR_SHARE = 0.05
 
 
@@ -85,7 +78,8 @@ _IDX: Final = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 
 
 @dataclass
 class EstimatorState:
-    """Estimate [SOC, b, d, ΔR, κ], its covariance (upper triangle, :data:`_IDX`), the i* copy, the count."""
+    """Estimate [SOC, b, d, ΔR, κ], its covariance (upper triangle, :data:`_IDX`), the i* copy, the count;
+    with ``mixture`` the mixture's mean and covariance."""
 
     soc: float
     bias_a: float
@@ -96,11 +90,12 @@ class EstimatorState:
     filtered_measured_a: float     # the i* low pass applied to the measured current
     bias_weight: float             # the i* low pass applied to a unit step since the start
     coulomb_soc: float
+    mixture: SocMixture | None = None   # the estimate as a mixture along SOC, where it is not Gaussian
 
     # Written out (not generated) so that mypyc compiles it: see signals.py.
     def __init__(self, soc: float, bias_a: float, ocv_offset_v: float, resistance_error_ohm: float,
                  polarisation_error: float, covariance: tuple[float, ...], filtered_measured_a: float,
-                 bias_weight: float, coulomb_soc: float) -> None:
+                 bias_weight: float, coulomb_soc: float, mixture: SocMixture | None = None) -> None:
         self.soc = soc
         self.bias_a = bias_a
         self.ocv_offset_v = ocv_offset_v
@@ -110,6 +105,7 @@ class EstimatorState:
         self.filtered_measured_a = filtered_measured_a
         self.bias_weight = bias_weight
         self.coulomb_soc = coulomb_soc
+        self.mixture = mixture
 
     def variance(self, i: int, j: int) -> float:
         """Covariance of states ``i`` and ``j`` (0 SOC, 1 b, 2 d, 3 ΔR, 4 κ)."""
@@ -196,8 +192,17 @@ class SocEstimator:
         p_sd = sum(w * (x - soc) * (share * r - offset) for w, x, r in zip(weights, socs, residuals))
         p_dd = var_d * var_v / var + sum(w * (share * r - offset) ** 2 for w, r in zip(weights, residuals))
         p_ss = min(p_ss, MAX_INITIAL_SOC_STD ** 2)
-        return self._state(min(max(soc + soc_error, 0.0), 1.0), p_ss + self.initial_soc_std ** 2, p_sd, offset,
-                           p_dd)
+        state = self._state(min(max(soc + soc_error, 0.0), 1.0), p_ss + self.initial_soc_std ** 2, p_sd, offset,
+                            p_dd)
+        if soc_error != 0.0 or self.initial_soc_std > 0.0:
+            # A start moved or widened on purpose is the Gaussian it is declared to be.
+            mixture = soc_mixture.expand(state.soc, [0.0, offset, 0.0, 0.0], state.covariance, MIXTURE_POINTS)
+        else:
+            mixture = soc_mixture.from_rest_reading(
+                self.pack.ocv_v, rest_voltage_v, socs, residuals, var_d, var_v,
+                (self.initial_bias_std_a ** 2, self.initial_resistance_std_ohm ** 2, self.initial_polarisation_std ** 2))
+        state.mixture = mixture
+        return state
 
     def initial_state(self, soc_estimate: float) -> EstimatorState:
         """An estimate given outright, with σ = ``initial_soc_std`` and no correlation."""
@@ -235,38 +240,8 @@ class SocEstimator:
 
     def _analytic(self, soc: float, bias_a: float, current_measured_a: float, filtered_measured_a: float,
                   bias_weight: float) -> tuple[float, float, float, float]:
-        """Eq. 9/10 minus R i at (soc, bias), its exact partial derivatives by SOC and by bias, and the
-        polarisation voltage c(it) i* (the term κ scales).
-
-        With it = Q (1 - SOC), i = i_m - b, i* = F - w b (F the low-passed measured current, w the
-        low-passed unit step: exact for an offset constant since the start) and c(it) the polarisation
-        coefficient of the i* branch: V = E0 - K Q it/(Q - it) + A exp(-B it) - c(it) i* - R i, so
-        dV/dit = -K Q^2/(Q - it)^2 - A B exp(-B it) - c'(it) i*, dV/dSOC = -Q dV/dit and
-        dV/db = c(it) w + R. SOC is clamped to [0.5 %, 1] as in BatteryPack.terminal_voltage_v.
-        """
-        p = self._params
-        q = p.capacity_ah
-        current = current_measured_a - bias_a
-        filtered = filtered_measured_a - bias_weight * bias_a
-        # min(max(soc, 0.005), 1.0) without two builtin calls: this runs three times a step.
-        soc_c = 0.005 if soc < 0.005 else (1.0 if soc > 1.0 else soc)
-        it = q * (1.0 - soc_c)
-        q_left = q - it
-        c_discharge = p.k_ohm * q / q_left
-        exp_term = p.a_v * math.exp(-p.b_per_ah * it)
-        if filtered >= 0.0:
-            c_pol = c_discharge
-            dc_dit = c_discharge / q_left
-        else:
-            q_charge = it + 0.1 * q
-            c_pol = p.k_ohm * q / q_charge
-            dc_dit = -c_pol / q_charge
-        r = p.internal_resistance_ohm
-        h = p.e0_v - c_discharge * it + exp_term - c_pol * filtered - r * current
-        dh_dit = -c_discharge * q / q_left - p.b_per_ah * exp_term - dc_dit * filtered
-        # Below the 0.5 % clamp the model is flat in SOC, as the central difference saw it.
-        h_s = -q * dh_dit if soc >= 0.005 else 0.0
-        return h, h_s, c_pol * bias_weight + r, c_pol * filtered
+        """(h, ∂h/∂SOC, ∂h/∂b, c i*): :func:`raps_bms.soc_measurement.analytic_measurement`."""
+        return analytic_measurement(self._params, soc, bias_a, current_measured_a, filtered_measured_a, bias_weight)
 
     def _voltage(self, soc: float, bias_a: float, current_measured_a: float, filtered_measured_a: float,
                  bias_weight: float) -> float:
@@ -303,10 +278,18 @@ class SocEstimator:
             polarisation_error=state.polarisation_error, covariance=covariance,
             filtered_measured_a=g * state.filtered_measured_a + b * current_measured_a,
             bias_weight=g * state.bias_weight + b,
-            coulomb_soc=state.coulomb_soc - current_measured_a * k_q)
+            coulomb_soc=state.coulomb_soc - current_measured_a * k_q,
+            mixture=None if state.mixture is None else soc_mixture.predict(state.mixture, current_measured_a, k_q,
+                                                                           noise))
 
     def update(self, state: EstimatorState, current_measured_a: float, voltage_measured_v: float) -> EstimatorState:
         """Correct a prediction with the terminal voltage measured at the same instant as the current."""
+        if state.mixture is not None:
+            return self._update_mixture(state, state.mixture, current_measured_a, voltage_measured_v)
+        if self._nonlinear(state, current_measured_a, EXPAND_SIGMAS):
+            mixture = soc_mixture.expand(state.soc, [state.bias_a, state.ocv_offset_v, state.resistance_error_ohm,
+                                                     state.polarisation_error], state.covariance, MIXTURE_POINTS)
+            return self._update_mixture(state, mixture, current_measured_a, voltage_measured_v)
         bias = state.bias_a
         offset = state.ocv_offset_v
         r_err = state.resistance_error_ohm
@@ -352,8 +335,6 @@ class SocEstimator:
             e_hi = h_hi - h_mean - h_s * (s_hi - x_s)
             e_lo = h_lo - h_mean - h_s * (s_lo - x_s)
             r_meas += _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo)
-        if r_meas - self._r_meas > NONLINEAR_SHARE * self._r_meas:
-            return self._update_on_grid(state, current_measured_a, voltage_measured_v)
         jacobian = (h_s, h_b + r_err, 1.0, -current, h_k)
         u, s, covariance = kalman_gain(cov, jacobian, r_meas)
         innovation = (voltage_measured_v - (h_mean + offset - r_err * current)) / s
@@ -366,25 +347,53 @@ class SocEstimator:
             covariance=covariance, filtered_measured_a=filtered_measured, bias_weight=weight,
             coulomb_soc=state.coulomb_soc)
 
-    def _update_on_grid(self, state: EstimatorState, current_measured_a: float,
-                        voltage_measured_v: float) -> EstimatorState:
-        """:meth:`update` where h is strongly curved over the estimate's spread (raps_bms.soc_grid)."""
-        bias, kappa = state.bias_a, state.polarisation_error
-        filtered, weight = state.filtered_measured_a, state.bias_weight
-        r = self._params.internal_resistance_ohm
+    def _point_voltage(self, soc: float, state: EstimatorState, current_measured_a: float) -> float:
+        """h at ``soc`` and the other states' means (κ's share included)."""
+        if self._analytic_model:
+            h, _, _, pol = self._analytic(soc, state.bias_a, current_measured_a, state.filtered_measured_a,
+                                          state.bias_weight)
+            return h - state.polarisation_error * pol
+        return self._voltage(soc, state.bias_a, current_measured_a, state.filtered_measured_a, state.bias_weight)
 
-        def point(soc: float) -> tuple[float, float, float, float]:
-            if self._analytic_model:
-                h, h_s, h_b, pol = self._analytic(soc, bias, current_measured_a, filtered, weight)
-                return h - kappa * pol, h_s, h_b + kappa * (h_b - r), pol
+    def _nonlinear(self, state: EstimatorState, current_measured_a: float, sigmas: float) -> bool:
+        """Whether h's curvature over SOC ± ``sigmas`` σ (three points, the unscented weights) spreads it by
+        more than NONLINEAR_SHARE of the measurement variance."""
+        p_ss = state.covariance[0]
+        x = state.soc
+        spread = sigmas * math.sqrt(p_ss if p_ss > 0.0 else 0.0)
+        hi = x + spread if x + spread < 1.0 else 1.0
+        lo = x - spread if x - spread > 0.0 else 0.0
+        if not hi > lo:
+            return False
+        h0 = self._point_voltage(x, state, current_measured_a)
+        h_hi = self._point_voltage(hi, state, current_measured_a)
+        h_lo = self._point_voltage(lo, state, current_measured_a)
+        slope = (h_hi - h_lo) / (hi - lo)
+        mean = _W0 * h0 + _W1 * (h_hi + h_lo)
+        e0, e_hi, e_lo = h0 - mean, h_hi - mean - slope * (hi - x), h_lo - mean - slope * (lo - x)
+        return _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo) > NONLINEAR_SHARE * self._r_meas
+
+    def _update_mixture(self, state: EstimatorState, mixture: SocMixture, current_measured_a: float,
+                        voltage_measured_v: float) -> EstimatorState:
+        """:meth:`update` of an estimate carried as a mixture along SOC (raps_bms.soc_mixture); the
+        Gaussian filter takes over when h is linear over ±EXPAND_SIGMAS σ of the result."""
+        filtered, weight = state.filtered_measured_a, state.bias_weight
+        analytic = self._analytic_model
+
+        def point(soc: float, bias: float) -> tuple[float, float, float, float]:
+            if analytic:
+                return self._analytic(soc, bias, current_measured_a, filtered, weight)
             h, h_s, h_b = self._measurement_difference(soc, bias, current_measured_a, filtered, weight)
             return h, h_s, h_b, 0.0
 
-        soc, y, cov = grid_update(point, self.pack.ocv_v, min(max(state.soc, 0.0), 1.0), list(state.covariance),
-                                  _IDX,
-                                  [bias, state.ocv_offset_v, state.resistance_error_ohm, kappa],
-                                  current_measured_a - bias, voltage_measured_v, self._r_meas)
-        return EstimatorState(
-            soc=min(max(soc, 0.0), 1.0), bias_a=y[0], ocv_offset_v=y[1], resistance_error_ohm=y[2],
-            polarisation_error=y[3], covariance=tuple(cov), filtered_measured_a=filtered, bias_weight=weight,
-            coulomb_soc=state.coulomb_soc)
+        updated = soc_mixture.update(mixture, point, self._params.internal_resistance_ohm, current_measured_a,
+                                     voltage_measured_v, self._r_meas)
+        mean, covariance = soc_mixture.summary(updated)
+        soc = mean[0]
+        result = EstimatorState(
+            soc=0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc), bias_a=mean[1], ocv_offset_v=mean[2],
+            resistance_error_ohm=mean[3], polarisation_error=mean[4], covariance=covariance,
+            filtered_measured_a=filtered, bias_weight=weight, coulomb_soc=state.coulomb_soc, mixture=updated)
+        if not self._nonlinear(result, current_measured_a, EXPAND_SIGMAS):
+            result.mixture = None
+        return result
