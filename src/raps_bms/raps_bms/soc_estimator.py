@@ -378,16 +378,13 @@ class SocEstimator:
         """:meth:`update` of an estimate carried as a mixture along SOC (raps_bms.soc_mixture); the
         Gaussian filter takes over when h is linear over ±EXPAND_SIGMAS σ of the result."""
         filtered, weight = state.filtered_measured_a, state.bias_weight
-        analytic = self._analytic_model
 
         def point(soc: float, bias: float) -> tuple[float, float, float, float]:
-            if analytic:
-                return self._analytic(soc, bias, current_measured_a, filtered, weight)
             h, h_s, h_b = self._measurement_difference(soc, bias, current_measured_a, filtered, weight)
             return h, h_s, h_b, 0.0
 
-        updated = soc_mixture.update(mixture, point, self._params.internal_resistance_ohm, current_measured_a,
-                                     voltage_measured_v, self._r_meas)
+        updated = soc_mixture.update(mixture, self._params if self._analytic_model else None, point,
+                                     current_measured_a, filtered, weight, voltage_measured_v, self._r_meas)
         mean, covariance = soc_mixture.summary(updated)
         soc = mean[0]
         result = EstimatorState(

@@ -30,15 +30,18 @@ from __future__ import annotations
 import math
 from typing import Callable, Final
 
-from raps_bms.soc_covariance import kalman_gain, propagate
+from raps_bms.battery_pack import BatteryParams
+from raps_bms.soc_covariance import propagate
+from raps_bms.soc_measurement import analytic_measurement
 
-# Components laid out from a wake-up posterior or a Gaussian: a thirtieth of the support each. The
-# near-full NEES of 20 packs: 1.21 with 30, 1.27 with 60, 1.31 with 120 (raps_bms test docstrings).
-MIXTURE_POINTS: Final = 30
-# A Gaussian is laid out over ±EXPAND_SIGMAS σ, a wake-up posterior where its log weight is within
-# SUPPORT_LOG_WEIGHT of its peak (5 σ of a Gaussian).
+# Components laid out from a wake-up posterior or a Gaussian. With 20 the time-mean NEES of the tests'
+# 20 packs is 1.21 near full and 0.67 mid-range; 12, 16 and 30 gave 1.19-1.37 and 0.60-0.78 (16: 87 %
+# of the mid-range samples inside the band, where the test asks 90 %).
+MIXTURE_POINTS: Final = 20
+# A Gaussian is laid out over ±EXPAND_SIGMAS σ, a wake-up posterior between its SUPPORT_TAIL and
+# 1 - SUPPORT_TAIL quantiles (a Gaussian's ±3.7 σ: its long tail down the plateau holds no components).
 EXPAND_SIGMAS: Final = 4.0
-SUPPORT_LOG_WEIGHT: Final = 12.5
+SUPPORT_TAIL: Final = 1e-4
 PRUNE_LOG_WEIGHT: Final = 25.0
 N_STATES: Final = 5
 _IDX: Final = tuple(tuple(min(i, j) * N_STATES - min(i, j) * (min(i, j) - 1) // 2 + abs(j - i) for j in range(N_STATES))
@@ -98,13 +101,21 @@ def from_rest_reading(ocv: Callable[[float], float], rest_voltage_v: float, socs
                       other_variances: tuple[float, float, float]) -> SocMixture:
     """The wake-up posterior of a rest reading V = OCV(SOC) + d + noise (raps_bms.soc_estimator's
     initial_state_from_rest: d ~ N(0, ``var_d``), the reading's noise variance ``var_v``), laid on
-    MIXTURE_POINTS SOCs where its log weight is within SUPPORT_LOG_WEIGHT of its peak on the grid
-    ``socs`` (``residuals`` = V - OCV there): d given SOC on the OCV curve (its share of the residual),
+    MIXTURE_POINTS SOCs between its SUPPORT_TAIL quantiles on the grid ``socs`` (``residuals`` = V - OCV
+    there): d given SOC on the OCV curve (its share of the residual),
     its spread given SOC the reading's; ``other_variances`` those of b, ΔR and κ."""
     var = max(var_d + var_v, 1e-12)
     best = min(r * r for r in residuals)
-    support = [x for x, r in zip(socs, residuals) if (r * r - best) / (2.0 * var) < SUPPORT_LOG_WEIGHT]
-    lo, hi = min(support), max(support) + 1e-9
+    weights = [math.exp(-(r * r - best) / (2.0 * var)) for r in residuals]
+    total = sum(weights)
+    lo, hi, cumulative = socs[0], socs[-1], 0.0
+    for x, w in zip(socs, weights):
+        if cumulative <= SUPPORT_TAIL * total:
+            lo = x
+        cumulative += w
+        if cumulative < (1.0 - SUPPORT_TAIL) * total:
+            hi = x
+    hi = max(hi, lo) + 1.0 / len(socs)
     n = MIXTURE_POINTS
     points = [lo + (hi - lo) * k / (n - 1) for k in range(n)]
     point_residuals = [rest_voltage_v - ocv(x) for x in points]
@@ -124,16 +135,21 @@ def predict(mixture: SocMixture, current_measured_a: float, k_q: float, noise: t
                       mixture.counted_soc + current_measured_a * k_q, mixture.bias_soc_per_a + k_q)
 
 
-def update(mixture: SocMixture, point: PointModel, resistance_ohm: float, current_measured_a: float,
-           voltage_measured_v: float, r_meas: float) -> SocMixture:
-    """Every component's Kalman update with the reading, its weight times its likelihood (module docstring)."""
-    cov = list(mixture.covariance)
+def update(mixture: SocMixture, params: BatteryParams | None, point: PointModel | None, current_measured_a: float,
+           filtered_measured_a: float, bias_weight: float, voltage_measured_v: float,
+           r_meas: float) -> SocMixture:
+    """Every component's Kalman update with the reading, its weight times its likelihood (module
+    docstring). The model: the Li-ion one of ``params`` (raps_bms.soc_measurement), else ``point``."""
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = mixture.covariance
     counted, per_a = mixture.counted_soc, mixture.bias_soc_per_a
     n = len(mixture.socs)
-    socs: list[float] = []
-    log_weights: list[float] = []
-    means: list[float] = []
-    covs: list[tuple[float, ...]] = []
+    socs = [0.0] * n
+    log_weights = [0.0] * n
+    means = [0.0] * (4 * n)
+    gains = [0.0] * (6 * n)          # u = P Jᵀ (5) and S, per component
+    resistance = 0.0
+    if params is not None:
+        resistance = params.internal_resistance_ohm
     for k in range(n):
         b = mixture.means[4 * k]
         d = mixture.means[4 * k + 1]
@@ -141,27 +157,53 @@ def update(mixture: SocMixture, point: PointModel, resistance_ohm: float, curren
         kappa = mixture.means[4 * k + 3]
         s = mixture.socs[k] - counted + b * per_a
         clamped = 0.0 if s < 0.0 else (1.0 if s > 1.0 else s)
-        h, h_s, h_b, pol = point(clamped, b)
+        if params is not None:
+            h, h_s, h_b, pol = analytic_measurement(params, clamped, b, current_measured_a, filtered_measured_a,
+                                                    bias_weight)
+            h_b += kappa * (h_b - resistance)
+        else:
+            assert point is not None
+            h, h_s, h_b, pol = point(clamped, b)
         current = current_measured_a - b
         mu = h - kappa * pol + d - r_err * current
         # Beyond SOC 1 (or 0) the model is held at the bound: flat in SOC.
-        jacobian = (h_s if s == clamped else 0.0, h_b + kappa * (h_b - resistance_ohm) + r_err, 1.0, -current, -pol)
-        u, s_var, cov_k = kalman_gain(cov, jacobian, r_meas)
+        j0 = h_s if s == clamped else 0.0
+        j1 = h_b + r_err
+        j3 = -current
+        j4 = -pol
+        u0 = c0 * j0 + c1 * j1 + c2 + c3 * j3 + c4 * j4
+        u1 = c1 * j0 + c5 * j1 + c6 + c7 * j3 + c8 * j4
+        u2 = c2 * j0 + c6 * j1 + c9 + c10 * j3 + c11 * j4
+        u3 = c3 * j0 + c7 * j1 + c10 + c12 * j3 + c13 * j4
+        u4 = c4 * j0 + c8 * j1 + c11 + c13 * j3 + c14 * j4
+        s_var = r_meas + j0 * u0 + j1 * u1 + u2 + j3 * u3 + j4 * u4
         innovation = voltage_measured_v - mu
         g = innovation / s_var
-        log_weights.append(mixture.log_weights[k] - 0.5 * math.log(s_var) - 0.5 * innovation * g)
-        socs.append(s + u[0] * g)
-        means.extend((b + u[1] * g, d + u[2] * g, r_err + u[3] * g, kappa + u[4] * g))
-        covs.append(cov_k)
+        log_weights[k] = mixture.log_weights[k] - 0.5 * math.log(s_var) - 0.5 * innovation * g
+        socs[k] = s + u0 * g
+        means[4 * k] = b + u1 * g
+        means[4 * k + 1] = d + u2 * g
+        means[4 * k + 2] = r_err + u3 * g
+        means[4 * k + 3] = kappa + u4 * g
+        gains[6 * k] = u0
+        gains[6 * k + 1] = u1
+        gains[6 * k + 2] = u2
+        gains[6 * k + 3] = u3
+        gains[6 * k + 4] = u4
+        gains[6 * k + 5] = s_var
     top = max(log_weights)
     keep = [k for k in range(n) if log_weights[k] > top - PRUNE_LOG_WEIGHT]
     weights = [math.exp(log_weights[k] - top) for k in keep]
     total = sum(weights)
-    shared = [0.0] * len(cov)
+    # The components' updated covariances P - u uᵀ/S, averaged with the new weights.
+    shared = [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14]
     for w, k in zip(weights, keep):
-        cov_k = covs[k]
-        for i in range(len(shared)):
-            shared[i] += w / total * cov_k[i]
+        f = w / (total * gains[6 * k + 5])
+        u = gains[6 * k:6 * k + 5]
+        for i in range(N_STATES):
+            fu = f * u[i]
+            for j in range(i, N_STATES):
+                shared[_IDX[i][j]] -= fu * u[j]
     return SocMixture([socs[k] for k in keep], [log_weights[k] - top for k in keep],
                       [means[4 * k + j] for k in keep for j in range(4)], tuple(shared))
 

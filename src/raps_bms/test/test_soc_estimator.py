@@ -44,30 +44,37 @@ def real_pack(rng, bms_params, soc_range=(0.3, 0.9)):
         rng.normal(0.0, bms_params.ekf_initial_bias_std_a)
 
 
-def test_nees_stays_in_its_95_percent_band_over_20_real_packs():
-    """Consistency under model mismatch: 20 runs of 40 min, each a real pack (capacity, resistance,
-    OCV offset, start SOC) and sensor offset drawn from the BMS's stated tolerances, capacity 3 %
-    (assumption). The run-averaged NEES e²/σ² (1 dof) lies inside χ²(20)/20's 95 % band
-    [0.48, 1.71] on average over time and at >= 90 % of the samples, and the run-averaged squared
-    error equals the run-averaged reported variance to that band. Measured: time mean 0.70, inside
-    at 99 % of the samples (draw seed 1; draw seed 2: 0.71, 95 %). Started near a full pack the
-    filter claims too much still: test_nees_near_a_full_pack_is_bounded."""
+def nees_over_20_real_packs(soc_range, seconds):
+    """Time-mean NEES, the share of samples inside the band, and the mean ratio of squared error to
+    variance, of 20 real packs drawn (seed 1) from the BMS's tolerances and started in ``soc_range``."""
     rng = np.random.default_rng(1)
     nominal = BmsParams()
     nees, sq, var = [], [], []
     for run in range(20):
-        pack, bias = real_pack(rng, nominal)
+        pack, bias = real_pack(rng, nominal, soc_range)
         bms = Bms(BatteryParams(**pack), BmsParams(seed=100 + run, current_bias_a=bias))
-        errors, stds, _, _ = shift(bms)
+        errors, stds, _, _ = shift(bms, seconds)
         nees.append(errors ** 2 / stds ** 2)
         sq.append(errors ** 2)
         var.append(stds ** 2)
     mean_nees = np.mean(nees, axis=0)
     lo, hi = (q / 20 for q in CHI2_20_QUANTILES_95)
-    assert lo <= float(np.mean(mean_nees)) <= hi
-    assert np.mean((mean_nees >= lo) & (mean_nees <= hi)) >= 0.9
-    ratio = np.mean(sq, axis=0) / np.mean(var, axis=0)
-    assert lo <= float(np.mean(ratio)) <= hi
+    return (float(np.mean(mean_nees)), float(np.mean((mean_nees >= lo) & (mean_nees <= hi))),
+            float(np.mean(np.mean(sq, axis=0) / np.mean(var, axis=0))))
+
+
+def test_nees_stays_in_its_95_percent_band_over_20_real_packs():
+    """Consistency under model mismatch: 20 runs of 40 min, each a real pack (capacity, resistance,
+    OCV offset, start SOC) and sensor offset drawn from the BMS's stated tolerances, capacity 3 %
+    (assumption). The run-averaged NEES e²/σ² (1 dof) lies inside χ²(20)/20's 95 % band
+    [0.48, 1.71] on average over time and at >= 90 % of the samples, and the run-averaged squared
+    error equals the run-averaged reported variance to that band. Measured: time mean 0.67, inside
+    at 93 % of the samples (before the mixture along SOC: 0.70, 99 %)."""
+    lo, hi = (q / 20 for q in CHI2_20_QUANTILES_95)
+    mean_nees, inside, ratio = nees_over_20_real_packs((0.3, 0.9), SECONDS)
+    assert lo <= mean_nees <= hi
+    assert inside >= 0.9
+    assert lo <= ratio <= hi
 
 
 @pytest.mark.parametrize("model", ["shepherd", "rint"])
@@ -109,38 +116,36 @@ def test_wake_up_estimate_is_the_posterior_mean_of_the_grid():
 @pytest.mark.parametrize("error", [-0.3, 0.3])
 def test_a_30_percent_wrong_start_is_covered_and_pulled_back(error):
     """A wake-up estimate 30 % off on purpose, σ = 30 % declared (``ekf_initial_soc_std``), inside ±3 σ
-    throughout. From -30 % the voltage pulls it to -19 % in 20 s, -7.7 % after 10 min (σ 3.2 %, at
-    most 2.93 σ off; over 20 noise seeds this start stays inside 3 σ in 1, the linearised update in
-    10); no further on the plateau, whose OCV tells 85 % from 95 % by 0.9 V. From +30 % the start is
-    clipped at SOC 1, +5 % off: less than the plateau resolves near the top (the 0.5 V OCV offset σ is
-    ~10 % of SOC at ~5 V per unit), so it is not asked to halve that; it must not be pinned by the knee
-    of the curve, where the linearised update settled 4.6 % off with σ 0.44 % (11 σ; inside 3 σ in 1
-    of 20 seeds, the grid update in 18: near_full_diagnosis.py starts). Measured: -7.7 % at 10 min, σ 3.5 %, at most 2.25 σ off."""
-    bms = Bms(BatteryParams(), BmsParams(initial_soc_error=error, ekf_initial_soc_std=0.3))
-    errors, stds, _, _ = shift(bms, 600)
-    assert abs(errors[0]) >= 0.04
-    assert np.all(np.abs(errors) <= 3.0 * stds)
-    if error < 0.0:
-        assert abs(errors[-1]) < 0.5 * abs(errors[0])
-    else:
-        assert stds[-1] > 0.01
+    throughout, over noise seeds 0-19: from -30 % the voltage pulls it to ~-3 % in 10 min (σ ~3.5 %;
+    the plateau, whose OCV tells 85 % from 95 % by 0.9 V, resolves no better); from +30 % the start is
+    clipped at SOC 1, +5 % off, less than the plateau resolves near the top (the 0.5 V OCV offset σ is
+    ~10 % of SOC at ~5 V per unit), so it is not asked to halve that, and must not be pinned by the knee.
+    Inside 3 σ throughout, of 20 seeds: linearised updates 10 (-30 %) and 1 (+30 %), a grid update
+    re-laid out from the Gaussian 1 and 18, the mixture along SOC 20 and 20 (worst 2.30 σ and 1.84 σ)."""
+    inside = 0
+    for seed in range(20):
+        bms = Bms(BatteryParams(), BmsParams(initial_soc_error=error, ekf_initial_soc_std=0.3, seed=seed))
+        errors, stds, _, _ = shift(bms, 600)
+        assert abs(errors[0]) >= 0.04
+        inside += bool(np.all(np.abs(errors) <= 3.0 * stds))
+        if error < 0.0:
+            assert abs(errors[-1]) < 0.5 * abs(errors[0])
+        else:
+            assert stds[-1] > 0.01
+    assert inside >= 19
 
 
-def test_nees_near_a_full_pack_is_bounded():
-    """20 real packs (as in the NEES test) started at 94-98 %, where the knee of the OCV curve bounds
-    the posterior above: the linearised update's estimate, once in the knee, took its slope for
-    certainty (time-mean NEES 102 over these 20 min); with the grid update there (raps_bms.soc_grid)
-    it is 2.9. Still above the 95 % band's 1.71: the known limit in raps_bms.soc_estimator's docstring
-    (its cause measured by near_full_diagnosis.py: the first grid updates after the wake-up)."""
-    rng = np.random.default_rng(1)
-    nominal = BmsParams()
-    nees = []
-    for run in range(20):
-        pack, bias = real_pack(rng, nominal, (0.94, 0.98))
-        bms = Bms(BatteryParams(**pack), BmsParams(seed=100 + run, current_bias_a=bias))
-        errors, stds, _, _ = shift(bms, 1200)
-        nees.append(errors ** 2 / stds ** 2)
-    assert float(np.mean(nees)) < 4.0
+def test_nees_near_a_full_pack_stays_in_its_95_percent_band():
+    """20 real packs (as in the NEES test) started at 94-98 %, 20 min, where the knee of the OCV curve
+    bounds the posterior above. Time-mean NEES: linearised updates 102; a grid update where the model
+    was curved, re-laid out from the Gaussian at each, 2.87 (its first updates at the first load moved
+    the estimate away from the truth: near_full_diagnosis.py); the mixture along SOC carried from the
+    wake-up (raps_bms.soc_mixture) 1.21, inside the band at every sample."""
+    lo, hi = (q / 20 for q in CHI2_20_QUANTILES_95)
+    mean_nees, inside, ratio = nees_over_20_real_packs((0.94, 0.98), 1200)
+    assert lo <= mean_nees <= hi
+    assert inside >= 0.9
+    assert lo <= ratio <= hi
 
 
 def test_measurements_follow_configured_noise_and_bias():
