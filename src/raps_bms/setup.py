@@ -6,7 +6,7 @@ from setuptools import find_packages, setup
 
 package_name = 'raps_bms'
 # The model modules (battery_node.py stays interpreted).
-COMPILED = ['table_lookup', 'battery_pack', 'soc_covariance', 'soc_estimator', 'soc_mixture', 'bms']
+COMPILED = ['table_lookup', 'battery_pack', 'soc_covariance', 'soc_measurement', 'soc_estimator', 'soc_mixture', 'bms']
 
 
 # mypyc build of the model modules, shared by the three packages; colcon runs setup.py here.

@@ -47,7 +47,7 @@ from typing import Final
 
 from raps_bms.battery_pack import BatteryPack
 from raps_bms.soc_covariance import kalman_gain, propagate
-from raps_bms.soc_measurement import analytic_measurement
+from raps_bms.soc_measurement import analytic_measurement, curvature_variance
 from raps_bms import soc_mixture
 from raps_bms.soc_mixture import EXPAND_SIGMAS, MIXTURE_POINTS, SocMixture
 
@@ -91,11 +91,13 @@ class EstimatorState:
     bias_weight: float             # the i* low pass applied to a unit step since the start
     coulomb_soc: float
     mixture: SocMixture | None = None   # the estimate as a mixture along SOC, where it is not Gaussian
+    mixture_elapsed_s: float = 0.0      # time since the mixture's last update
 
     # Written out (not generated) so that mypyc compiles it: see signals.py.
     def __init__(self, soc: float, bias_a: float, ocv_offset_v: float, resistance_error_ohm: float,
                  polarisation_error: float, covariance: tuple[float, ...], filtered_measured_a: float,
-                 bias_weight: float, coulomb_soc: float, mixture: SocMixture | None = None) -> None:
+                 bias_weight: float, coulomb_soc: float, mixture: SocMixture | None = None,
+                 mixture_elapsed_s: float = 0.0) -> None:
         self.soc = soc
         self.bias_a = bias_a
         self.ocv_offset_v = ocv_offset_v
@@ -106,6 +108,7 @@ class EstimatorState:
         self.bias_weight = bias_weight
         self.coulomb_soc = coulomb_soc
         self.mixture = mixture
+        self.mixture_elapsed_s = mixture_elapsed_s
 
     def variance(self, i: int, j: int) -> float:
         """Covariance of states ``i`` and ``j`` (0 SOC, 1 b, 2 d, 3 ΔR, 4 κ)."""
@@ -196,11 +199,13 @@ class SocEstimator:
                             p_dd)
         if soc_error != 0.0 or self.initial_soc_std > 0.0:
             # A start moved or widened on purpose is the Gaussian it is declared to be.
-            mixture = soc_mixture.expand(state.soc, [0.0, offset, 0.0, 0.0], state.covariance, MIXTURE_POINTS)
+            mixture = soc_mixture.expand(state.soc, [0.0, offset, 0.0, 0.0], state.covariance, MIXTURE_POINTS,
+                                         state.coulomb_soc)
         else:
             mixture = soc_mixture.from_rest_reading(
                 self.pack.ocv_v, rest_voltage_v, socs, residuals, var_d, var_v,
-                (self.initial_bias_std_a ** 2, self.initial_resistance_std_ohm ** 2, self.initial_polarisation_std ** 2))
+                (self.initial_bias_std_a ** 2, self.initial_resistance_std_ohm ** 2, self.initial_polarisation_std ** 2),
+                state.covariance, state.coulomb_soc)
         state.mixture = mixture
         return state
 
@@ -279,8 +284,7 @@ class SocEstimator:
             filtered_measured_a=g * state.filtered_measured_a + b * current_measured_a,
             bias_weight=g * state.bias_weight + b,
             coulomb_soc=state.coulomb_soc - current_measured_a * k_q,
-            mixture=None if state.mixture is None else soc_mixture.predict(state.mixture, current_measured_a, k_q,
-                                                                           noise))
+            mixture=state.mixture, mixture_elapsed_s=0.0 if state.mixture is None else state.mixture_elapsed_s + dt_s)
 
     def update(self, state: EstimatorState, current_measured_a: float, voltage_measured_v: float) -> EstimatorState:
         """Correct a prediction with the terminal voltage measured at the same instant as the current."""
@@ -288,7 +292,8 @@ class SocEstimator:
             return self._update_mixture(state, state.mixture, current_measured_a, voltage_measured_v)
         if self._nonlinear(state, current_measured_a, EXPAND_SIGMAS):
             mixture = soc_mixture.expand(state.soc, [state.bias_a, state.ocv_offset_v, state.resistance_error_ohm,
-                                                     state.polarisation_error], state.covariance, MIXTURE_POINTS)
+                                                     state.polarisation_error], state.covariance, MIXTURE_POINTS,
+                                         state.coulomb_soc)
             return self._update_mixture(state, mixture, current_measured_a, voltage_measured_v)
         bias = state.bias_a
         offset = state.ocv_offset_v
@@ -356,22 +361,15 @@ class SocEstimator:
         return self._voltage(soc, state.bias_a, current_measured_a, state.filtered_measured_a, state.bias_weight)
 
     def _nonlinear(self, state: EstimatorState, current_measured_a: float, sigmas: float) -> bool:
-        """Whether h's curvature over SOC ± ``sigmas`` σ (three points, the unscented weights) spreads it by
-        more than NONLINEAR_SHARE of the measurement variance."""
-        p_ss = state.covariance[0]
+        """Whether h's curvature over SOC ± ``sigmas`` σ spreads it by more than NONLINEAR_SHARE of the
+        measurement variance (:func:`raps_bms.soc_measurement.curvature_variance`)."""
         x = state.soc
-        spread = sigmas * math.sqrt(p_ss if p_ss > 0.0 else 0.0)
+        spread = sigmas * math.sqrt(state.covariance[0] if state.covariance[0] > 0.0 else 0.0)
         hi = x + spread if x + spread < 1.0 else 1.0
         lo = x - spread if x - spread > 0.0 else 0.0
-        if not hi > lo:
-            return False
-        h0 = self._point_voltage(x, state, current_measured_a)
-        h_hi = self._point_voltage(hi, state, current_measured_a)
-        h_lo = self._point_voltage(lo, state, current_measured_a)
-        slope = (h_hi - h_lo) / (hi - lo)
-        mean = _W0 * h0 + _W1 * (h_hi + h_lo)
-        e0, e_hi, e_lo = h0 - mean, h_hi - mean - slope * (hi - x), h_lo - mean - slope * (lo - x)
-        return _W0 * e0 * e0 + _W1 * (e_hi * e_hi + e_lo * e_lo) > NONLINEAR_SHARE * self._r_meas
+        return hi > lo and curvature_variance(
+            x, lo, hi, self._point_voltage(x, state, current_measured_a), self._point_voltage(lo, state, current_measured_a),
+            self._point_voltage(hi, state, current_measured_a)) > NONLINEAR_SHARE * self._r_meas
 
     def _update_mixture(self, state: EstimatorState, mixture: SocMixture, current_measured_a: float,
                         voltage_measured_v: float) -> EstimatorState:
@@ -383,13 +381,15 @@ class SocEstimator:
             h, h_s, h_b = self._measurement_difference(soc, bias, current_measured_a, filtered, weight)
             return h, h_s, h_b, 0.0
 
-        updated = soc_mixture.update(mixture, self._params if self._analytic_model else None, point,
-                                     current_measured_a, filtered, weight, voltage_measured_v, self._r_meas)
-        mean, covariance = soc_mixture.summary(updated)
+        per_a = state.mixture_elapsed_s / self._capacity_c
+        updated, mean = soc_mixture.update(
+            mixture, soc_mixture.prior_covariance(mixture, state.covariance, per_a),
+            mixture.coulomb_soc - state.coulomb_soc, per_a, self._params if self._analytic_model else None, point,
+            current_measured_a, filtered, weight, voltage_measured_v, self._r_meas, state.coulomb_soc)
         soc = mean[0]
         result = EstimatorState(
             soc=0.0 if soc < 0.0 else (1.0 if soc > 1.0 else soc), bias_a=mean[1], ocv_offset_v=mean[2],
-            resistance_error_ohm=mean[3], polarisation_error=mean[4], covariance=covariance,
+            resistance_error_ohm=mean[3], polarisation_error=mean[4], covariance=updated.summary_covariance,
             filtered_measured_a=filtered, bias_weight=weight, coulomb_soc=state.coulomb_soc, mixture=updated)
         if not self._nonlinear(result, current_measured_a, EXPAND_SIGMAS):
             result.mixture = None

@@ -43,3 +43,12 @@ def analytic_measurement(p: BatteryParams, soc: float, bias_a: float, current_me
     # Below the 0.5 % clamp the model is flat in SOC, as the central difference saw it.
     h_s = -q * dh_dit if soc >= 0.005 else 0.0
     return h, h_s, c_pol * bias_weight + r, c_pol * filtered
+
+
+def curvature_variance(x: float, lo: float, hi: float, h0: float, h_lo: float, h_hi: float) -> float:
+    """The spread of h about its secant over three points x, lo < x < hi, with the unscented weights
+    (2/3 at x, 1/6 at each end): what a linearised update over that span leaves out."""
+    slope = (h_hi - h_lo) / (hi - lo)
+    mean = 2.0 / 3.0 * h0 + (h_hi + h_lo) / 6.0
+    e0, e_hi, e_lo = h0 - mean, h_hi - mean - slope * (hi - x), h_lo - mean - slope * (lo - x)
+    return 2.0 / 3.0 * e0 * e0 + (e_hi * e_hi + e_lo * e_lo) / 6.0

@@ -16,8 +16,9 @@ against the 95 % band 0.48-1.71; carried as a mixture from the wake-up, 1.2.
 The mixture: components j at SOC s_j with weight w_j and means y_j of [b, d, ΔR, κ]; all share one
 covariance P over [δs, b, d, ΔR, κ] (δs: a component's own SOC spread; the estimator's layout, _IDX).
 Prediction (coulomb counting, linear and the same for every component): s_j -= (i_m - b_j) dt/Q and
-P = F P Fᵀ + Q (raps_bms.soc_covariance.propagate); the shifts are summed between two updates and
-applied at the update (b_j does not change in between). Update: each component's Kalman update with
+P = F P Fᵀ + Q, applied at the next update from the sums since (b_j does not change in between;
+:func:`prior_covariance`), so a step between two voltage readings costs the mixture nothing.
+Update: each component's Kalman update with
 the measurement linearised at its own mean, its weight times its likelihood N(V; μ_j, S_j); the
 components' updated covariances differ through their Jacobians and are averaged with the new weights
 (assumption: one shared covariance, exact where the Jacobian is the same across the mixture, as the
@@ -53,27 +54,28 @@ PointModel = Callable[[float, float], tuple[float, float, float, float]]
 
 
 class SocMixture:
-    """Components (SOC, log weight, means [b, d, ΔR, κ] four per component, flat), the shared covariance
-    over [δs, b, d, ΔR, κ] (upper triangle), and the coulomb count not yet applied to the SOCs."""
+    """Components (SOC, log weight, means [b, d, ΔR, κ] four per component, flat) and their shared
+    covariance over [δs, b, d, ΔR, κ] (upper triangle) as of the last update, with the estimate's
+    covariance and coulomb count then (:func:`prior_covariance`: the steps since, applied at the next)."""
 
     socs: list[float]
     log_weights: list[float]
     means: list[float]
     covariance: tuple[float, ...]
-    counted_soc: float        # sum of i_m dt/Q since the SOCs were last moved
-    bias_soc_per_a: float     # sum of dt/Q over the same steps (an offset b moves SOC by b times it)
+    summary_covariance: tuple[float, ...]
+    coulomb_soc: float
 
     def __init__(self, socs: list[float], log_weights: list[float], means: list[float],
-                 covariance: tuple[float, ...], counted_soc: float = 0.0, bias_soc_per_a: float = 0.0) -> None:
+                 covariance: tuple[float, ...], summary_covariance: tuple[float, ...], coulomb_soc: float) -> None:
         self.socs = socs
         self.log_weights = log_weights
         self.means = means
         self.covariance = covariance
-        self.counted_soc = counted_soc
-        self.bias_soc_per_a = bias_soc_per_a
+        self.summary_covariance = summary_covariance
+        self.coulomb_soc = coulomb_soc
 
 
-def expand(soc: float, y: list[float], covariance: tuple[float, ...], n: int) -> SocMixture:
+def expand(soc: float, y: list[float], covariance: tuple[float, ...], n: int, coulomb_soc: float) -> SocMixture:
     """A Gaussian (mean ``soc``, ``y``; covariance over [SOC, b, d, ΔR, κ]) laid on ``n`` SOCs over
     ±EXPAND_SIGMAS σ inside [0, 1], the other states' means its conditional ones, P their conditional
     covariance and the SOC cells' own width."""
@@ -93,12 +95,13 @@ def expand(soc: float, y: list[float], covariance: tuple[float, ...], n: int) ->
     for i in range(1, N_STATES):
         for j in range(i, N_STATES):
             cov[_IDX[i][j]] = covariance[_IDX[i][j]] - covariance[_IDX[0][i]] * covariance[_IDX[0][j]] / p_ss
-    return SocMixture(socs, log_weights, means, tuple(cov))
+    return SocMixture(socs, log_weights, means, tuple(cov), covariance, coulomb_soc)
 
 
 def from_rest_reading(ocv: Callable[[float], float], rest_voltage_v: float, socs: list[float],
                       residuals: list[float], var_d: float, var_v: float,
-                      other_variances: tuple[float, float, float]) -> SocMixture:
+                      other_variances: tuple[float, float, float], summary_covariance: tuple[float, ...],
+                      coulomb_soc: float) -> SocMixture:
     """The wake-up posterior of a rest reading V = OCV(SOC) + d + noise (raps_bms.soc_estimator's
     initial_state_from_rest: d ~ N(0, ``var_d``), the reading's noise variance ``var_v``), laid on
     MIXTURE_POINTS SOCs between its SUPPORT_TAIL quantiles on the grid ``socs`` (``residuals`` = V - OCV
@@ -126,27 +129,41 @@ def from_rest_reading(ocv: Callable[[float], float], rest_voltage_v: float, socs
     for i in range(N_STATES):
         cov[_IDX[i][i]] = diagonal[i]
     return SocMixture(points, [-(r * r - best) / (2.0 * var) for r in point_residuals],
-                      [v for r in point_residuals for v in (0.0, share * r, 0.0, 0.0)], tuple(cov))
+                      [v for r in point_residuals for v in (0.0, share * r, 0.0, 0.0)], tuple(cov),
+                      summary_covariance, coulomb_soc)
 
 
-def predict(mixture: SocMixture, current_measured_a: float, k_q: float, noise: tuple[float, ...]) -> SocMixture:
-    """Coulomb counting over one step (``k_q`` = dt/Q), the SOCs' shift summed until the next update."""
-    return SocMixture(mixture.socs, mixture.log_weights, mixture.means, propagate(mixture.covariance, k_q, noise),
-                      mixture.counted_soc + current_measured_a * k_q, mixture.bias_soc_per_a + k_q)
+def prior_covariance(mixture: SocMixture, summary_covariance: tuple[float, ...], bias_soc_per_a: float) -> tuple[float, ...]:
+    """The shared covariance after the steps since the last update, from the estimate's covariance then
+    and now (``summary_covariance``, propagated step by step by the Gaussian prediction): coulomb
+    counting is one linear map F for the whole mixture (F = I + ``bias_soc_per_a`` e_SOC e_bᵀ, the sum
+    of dt/Q) plus noise, so P_now - F P_then Fᵀ is the noise, the same for the shared part."""
+    zero = (0.0, 0.0, 0.0, 0.0, 0.0)
+    shared = propagate(mixture.covariance, bias_soc_per_a, zero)
+    then = propagate(mixture.summary_covariance, bias_soc_per_a, zero)
+    return tuple(shared[i] + summary_covariance[i] - then[i] for i in range(len(shared)))
 
 
-def update(mixture: SocMixture, params: BatteryParams | None, point: PointModel | None, current_measured_a: float,
-           filtered_measured_a: float, bias_weight: float, voltage_measured_v: float,
-           r_meas: float) -> SocMixture:
+def update(mixture: SocMixture, covariance: tuple[float, ...], counted_soc: float, bias_soc_per_a: float,
+           params: BatteryParams | None, point: PointModel | None, current_measured_a: float,
+           filtered_measured_a: float, bias_weight: float, voltage_measured_v: float, r_meas: float,
+           coulomb_soc: float) -> tuple[SocMixture, list[float]]:
     """Every component's Kalman update with the reading, its weight times its likelihood (module
-    docstring). The model: the Li-ion one of ``params`` (raps_bms.soc_measurement), else ``point``."""
-    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = mixture.covariance
-    counted, per_a = mixture.counted_soc, mixture.bias_soc_per_a
+    docstring), after the steps since the last update (``counted_soc``: the sum of i_m dt/Q,
+    ``bias_soc_per_a`` of dt/Q; ``covariance`` the shared one then, :func:`prior_covariance`). The
+    model: the Li-ion one of ``params`` (raps_bms.soc_measurement), else ``point``. The new mixture and
+    its mean (its covariance: ``summary_covariance``)."""
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = covariance
+    counted, per_a = counted_soc, bias_soc_per_a
     n = len(mixture.socs)
     socs = [0.0] * n
     log_weights = [0.0] * n
     means = [0.0] * (4 * n)
-    gains = [0.0] * (6 * n)          # u = P Jᵀ (5) and S, per component
+    # The components' updated covariances P - u uᵀ/S averaged with the new weights, summed as they come:
+    # a_ij = sum of exp(log w_k - top) u_i u_j / S_k, rescaled whenever the running top rises.
+    top = -math.inf
+    total = 0.0
+    a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = a12 = a13 = a14 = 0.0
     resistance = 0.0
     if params is not None:
         resistance = params.internal_resistance_ohm
@@ -185,51 +202,61 @@ def update(mixture: SocMixture, params: BatteryParams | None, point: PointModel 
         means[4 * k + 1] = d + u2 * g
         means[4 * k + 2] = r_err + u3 * g
         means[4 * k + 3] = kappa + u4 * g
-        gains[6 * k] = u0
-        gains[6 * k + 1] = u1
-        gains[6 * k + 2] = u2
-        gains[6 * k + 3] = u3
-        gains[6 * k + 4] = u4
-        gains[6 * k + 5] = s_var
-    top = max(log_weights)
+        lw = log_weights[k]
+        if lw > top:
+            scale = math.exp(top - lw) if top > -math.inf else 0.0
+            total *= scale
+            a0 *= scale; a1 *= scale; a2 *= scale; a3 *= scale; a4 *= scale
+            a5 *= scale; a6 *= scale; a7 *= scale; a8 *= scale; a9 *= scale
+            a10 *= scale; a11 *= scale; a12 *= scale; a13 *= scale; a14 *= scale
+            top = lw
+        w = math.exp(lw - top)
+        total += w
+        f = w / s_var
+        a0 += f * u0 * u0; a1 += f * u0 * u1; a2 += f * u0 * u2; a3 += f * u0 * u3; a4 += f * u0 * u4
+        a5 += f * u1 * u1; a6 += f * u1 * u2; a7 += f * u1 * u3; a8 += f * u1 * u4
+        a9 += f * u2 * u2; a10 += f * u2 * u3; a11 += f * u2 * u4
+        a12 += f * u3 * u3; a13 += f * u3 * u4
+        a14 += f * u4 * u4
     keep = [k for k in range(n) if log_weights[k] > top - PRUNE_LOG_WEIGHT]
-    weights = [math.exp(log_weights[k] - top) for k in keep]
-    total = sum(weights)
-    # The components' updated covariances P - u uᵀ/S, averaged with the new weights.
-    shared = [c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14]
-    for w, k in zip(weights, keep):
-        f = w / (total * gains[6 * k + 5])
-        u = gains[6 * k:6 * k + 5]
-        for i in range(N_STATES):
-            fu = f * u[i]
-            for j in range(i, N_STATES):
-                shared[_IDX[i][j]] -= fu * u[j]
-    return SocMixture([socs[k] for k in keep], [log_weights[k] - top for k in keep],
-                      [means[4 * k + j] for k in keep for j in range(4)], tuple(shared))
+    shared = (c0 - a0 / total, c1 - a1 / total, c2 - a2 / total, c3 - a3 / total, c4 - a4 / total,
+              c5 - a5 / total, c6 - a6 / total, c7 - a7 / total, c8 - a8 / total, c9 - a9 / total,
+              c10 - a10 / total, c11 - a11 / total, c12 - a12 / total, c13 - a13 / total, c14 - a14 / total)
+    result = SocMixture([socs[k] for k in keep], [log_weights[k] - top for k in keep],
+                        [means[4 * k + j] for k in keep for j in range(4)], shared, shared, coulomb_soc)
+    mean, result.summary_covariance = summary(result)
+    return result, mean
 
 
-def summary(mixture: SocMixture) -> tuple[list[float], tuple[float, ...]]:
-    """The mixture's mean [SOC, b, d, ΔR, κ] and covariance (upper triangle), the coulomb count applied."""
+def summary(mixture: SocMixture, counted: float = 0.0, per_a: float = 0.0) -> tuple[list[float], tuple[float, ...]]:
+    """The mixture's mean [SOC, b, d, ΔR, κ] and covariance (upper triangle), the components' SOCs moved
+    by ``counted`` - b ``per_a`` (as :func:`update` does)."""
     n = len(mixture.socs)
     top = max(mixture.log_weights)
+    means = mixture.means
     weights = [math.exp(x - top) for x in mixture.log_weights]
     total = sum(weights)
-    points: list[list[float]] = []
-    for k in range(n):
-        b = mixture.means[4 * k]
-        points.append([mixture.socs[k] - mixture.counted_soc + b * mixture.bias_soc_per_a, b,
-                       mixture.means[4 * k + 1], mixture.means[4 * k + 2], mixture.means[4 * k + 3]])
-    mean = [0.0] * N_STATES
+    m0 = m1 = m2 = m3 = m4 = 0.0
     for k in range(n):
         w = weights[k] / total
-        for i in range(N_STATES):
-            mean[i] += w * points[k][i]
-    cov = list(mixture.covariance)
+        b = means[4 * k]
+        m0 += w * (mixture.socs[k] - counted + b * per_a)
+        m1 += w * b
+        m2 += w * means[4 * k + 1]
+        m3 += w * means[4 * k + 2]
+        m4 += w * means[4 * k + 3]
+    c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14 = mixture.covariance
     for k in range(n):
         w = weights[k] / total
-        x = points[k]
-        for i in range(N_STATES):
-            di = x[i] - mean[i]
-            for j in range(i, N_STATES):
-                cov[_IDX[i][j]] += w * di * (x[j] - mean[j])
-    return mean, tuple(cov)
+        b = means[4 * k]
+        x0 = mixture.socs[k] - counted + b * per_a - m0
+        x1 = b - m1
+        x2 = means[4 * k + 1] - m2
+        x3 = means[4 * k + 2] - m3
+        x4 = means[4 * k + 3] - m4
+        c0 += w * x0 * x0; c1 += w * x0 * x1; c2 += w * x0 * x2; c3 += w * x0 * x3; c4 += w * x0 * x4
+        c5 += w * x1 * x1; c6 += w * x1 * x2; c7 += w * x1 * x3; c8 += w * x1 * x4
+        c9 += w * x2 * x2; c10 += w * x2 * x3; c11 += w * x2 * x4
+        c12 += w * x3 * x3; c13 += w * x3 * x4
+        c14 += w * x4 * x4
+    return [m0, m1, m2, m3, m4], (c0, c1, c2, c3, c4, c5, c6, c7, c8, c9, c10, c11, c12, c13, c14)

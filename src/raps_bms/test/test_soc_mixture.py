@@ -37,16 +37,20 @@ def test_mixture_update_is_the_kalman_update_for_a_linear_model():
     def point(s, b):
         return 660.0 + 18.0 * (s - 0.5) - 0.2 * b, 18.0, -0.2, 1.5
 
-    mixture = soc_mixture.expand(0.5, list(mean[1:]), packed(p), 20)
-    mixture = soc_mixture.update(soc_mixture.predict(mixture, current, k_q, noise), None, point, current,
-                                 0.0, 0.0, v, r)
-    soc_k, cov_k = soc_mixture.summary(mixture)
-    # The Kalman filter: F = I + k_q e_SOC e_bᵀ, SOC -= (i - b) k_q, then the update.
+    mixture = soc_mixture.expand(0.5, list(mean[1:]), packed(p), 20, 0.5)
+    # The prediction as the estimator makes it: the summary propagated step by step, the mixture's
+    # SOCs and shared covariance moved at the update (soc_mixture.prior_covariance).
     f = np.eye(N_STATES)
     f[0, 1] = k_q
+    p_pred = f @ p @ f.T + np.diag(noise)
+    shared = soc_mixture.prior_covariance(mixture, packed(p_pred), k_q)
+    mixture, soc_k = soc_mixture.update(mixture, shared, current * k_q, k_q, None, point, current, 0.0, 0.0, v, r,
+                                        0.5 - current * k_q)
+    cov_k = mixture.summary_covariance
+    # The Kalman filter: F = I + k_q e_SOC e_bᵀ, SOC -= (i - b) k_q, then the update.
     x = mean.copy()
     x[0] -= (current - x[1]) * k_q
-    p = f @ p @ f.T + np.diag(noise)
+    p = p_pred
     h = np.array([18.0, -0.2, 1.0, -current, -1.5])
     predicted = 660.0 + 18.0 * (x[0] - 0.5) - 0.2 * x[1] + x[2] - x[3] * current - 1.5 * x[4]
     s = h @ p @ h + r
@@ -65,9 +69,10 @@ def test_mixture_posterior_is_bounded_by_the_knee():
     def point(s, b):
         return 690.0 + 6.0 * (s - 0.9) + 250.0 * max(s - 0.97, 0.0), 6.0 + (250.0 if s > 0.97 else 0.0), 0.2, 0.0
 
-    mixture = soc_mixture.expand(0.97, [0.0, 0.0, 0.0, 0.0], packed(p), 20)
-    mixture = soc_mixture.update(mixture, None, point, 40.0, 0.0, 0.0, 690.0 + 6.0 * 0.02, 0.3)
-    soc, cov = soc_mixture.summary(mixture)
+    mixture = soc_mixture.expand(0.97, [0.0, 0.0, 0.0, 0.0], packed(p), 20, 0.97)
+    mixture, soc = soc_mixture.update(mixture, mixture.covariance, 0.0, 0.0, None, point, 40.0, 0.0, 0.0,
+                                      690.0 + 6.0 * 0.02, 0.3, 0.97)
+    cov = mixture.summary_covariance
     assert soc[0] < 0.95
     assert 0.02 < np.sqrt(cov[0]) < 0.05
 
