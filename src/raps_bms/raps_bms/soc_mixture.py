@@ -11,7 +11,7 @@ secant over its spread (1.3 times the OCV slope at its mean), and every update t
 Measured on 20 packs drawn from the BMS's tolerances and started at 94-98 %
 (src/raps_bms/test/near_full_diagnosis.py): the first grid updates at the first load moved the
 estimate 0.4 σ away from the truth in 13 of 14 packs and cut σ by a quarter, time-mean NEES 2.9
-against the 95 % band 0.48-1.71; carried as a mixture from the wake-up, 1.2.
+against the 95 % band 0.48-1.71; carried as a mixture from the wake-up, 1.15.
 
 The mixture: components j at SOC s_j with weight w_j and means y_j of [b, d, ΔR, κ]; all share one
 covariance P over [δs, b, d, ΔR, κ] (δs: a component's own SOC spread; the estimator's layout, _IDX).
@@ -35,10 +35,10 @@ from raps_bms.battery_pack import BatteryParams
 from raps_bms.soc_covariance import propagate
 from raps_bms.soc_measurement import analytic_measurement
 
-# Components laid out from a wake-up posterior or a Gaussian. With 20 the time-mean NEES of the tests'
-# 20 packs is 1.21 near full and 0.67 mid-range; 12, 16 and 30 gave 1.19-1.37 and 0.60-0.78 (16: 87 %
-# of the mid-range samples inside the band, where the test asks 90 %).
-MIXTURE_POINTS: Final = 20
+# Components laid out from a wake-up posterior or a Gaussian. Time-mean NEES of the tests' 20 packs near
+# full / mid-range (share of the mid-range samples inside the band): 12 components 1.33 / 0.66 (92 %),
+# 16 1.15 / 0.69 (93 %), 20 1.21 / 0.67 (93 %); the cost is about proportional.
+MIXTURE_POINTS: Final = 16
 # A Gaussian is laid out over ±EXPAND_SIGMAS σ, a wake-up posterior between its SUPPORT_TAIL and
 # 1 - SUPPORT_TAIL quantiles (a Gaussian's ±3.7 σ: its long tail down the plateau holds no components).
 EXPAND_SIGMAS: Final = 4.0

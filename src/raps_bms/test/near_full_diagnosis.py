@@ -1,6 +1,10 @@
-"""Where the SOC estimator's NEES near a full pack comes from (issue 25 item 9): measurements, not a test.
+"""Where the SOC estimator's NEES near a full pack came from (issue 25 item 9): measurements, not a test.
 
     python src/raps_bms/test/near_full_diagnosis.py [nees|wake|paths|first-grid|starts|all]
+
+``paths`` and ``first-grid`` measure the grid update (raps_bms.soc_grid) the mixture along SOC
+(raps_bms.soc_mixture) replaced: run them on commit b489444 (``git show b489444:<this file>``, with that
+commit's source). ``nees``, ``wake`` and ``starts`` run on any version.
 
 Runs the interpreted source (src/raps_bms first on sys.path) so that the update paths can be counted;
 the numbers are those of the compiled build. The packs are test_soc_estimator's: real_pack(draw seed 1)
@@ -54,8 +58,9 @@ def _log_grid(original):
     return logged
 
 
-se.SocEstimator._update_on_grid = _count_grid(se.SocEstimator._update_on_grid)
-se.grid_update = _log_grid(se.grid_update)
+if hasattr(se, "grid_update"):
+    se.SocEstimator._update_on_grid = _count_grid(se.SocEstimator._update_on_grid)
+    se.grid_update = _log_grid(se.grid_update)
 
 
 def packs(n=20, soc_range=NEAR_FULL, draw_seed=1, perfect=False, **bms):
@@ -151,5 +156,7 @@ def starts():
 
 if __name__ == "__main__":
     jobs = {"nees": nees, "wake": wake, "paths": paths, "first-grid": first_grid, "starts": starts}
+    if not hasattr(se, "grid_update"):
+        del jobs["paths"], jobs["first-grid"]
     for name in (jobs if sys.argv[1:] in ([], ["all"]) else sys.argv[1:]):
         jobs[name]()
