@@ -155,3 +155,21 @@ def mark(items: list[pytest.Item]) -> None:
         serial = item.path.name in SERIAL_MODULES or node in SERIAL
         if serial and "serial" not in present:
             item.add_marker(pytest.mark.serial)
+
+
+def serial_files(paths: list[str]) -> list[str]:
+    """The test files under ``paths`` (folders or files) that hold serial tests: what scripts/test
+    collects for its serial run."""
+    names = SERIAL_MODULES | {node.split("::")[0] for node in SERIAL}
+    found: list[str] = []
+    for path in map(Path, paths):
+        candidates = [path] if path.is_file() else sorted(path.rglob("test_*.py"))
+        found += [str(c) for c in candidates if c.name in names]
+    return found
+
+
+if __name__ == "__main__":
+    import sys
+    if sys.argv[1:2] != ["--serial-files"]:
+        sys.exit("usage: tiers.py --serial-files PATH...")
+    sys.stdout.write("".join(f"{path}\n" for path in serial_files(sys.argv[2:])))

@@ -288,6 +288,7 @@ class TaskServerNode(Node):
             return result_to_msg(TaskResult(task.task_id, OUTCOME_REFUSED, reason, steps_total=len(task.steps)))
         task_id = answer.task_id
         last_feedback = -float("inf")
+        last_progress: tuple[str, int, int] | None = None
         cancelled = False
         while True:
             with self.lock:
@@ -298,8 +299,14 @@ class TaskServerNode(Node):
                     cancelled = vehicle.cancel(task_id)
                     result = vehicle.result(task_id)
                 feedback = None
-                if result is None and time.monotonic() - last_feedback >= self.feedback_period_s:
-                    feedback = vehicle.manager.feedback(task_id, vehicle.observation)
+                # Feedback every feedback_period_s, and at once whenever a step or phase begins (a
+                # phase may be shorter than the period at a high --rate: a fleet manager sees each).
+                manager = vehicle.manager
+                progress = (manager.active_task_id, manager.phase(), manager.current_step_index)
+                if result is None and (progress != last_progress
+                                       or time.monotonic() - last_feedback >= self.feedback_period_s):
+                    feedback = manager.feedback(task_id, vehicle.observation)
+                    last_progress = progress
             if result is not None:
                 break
             if feedback is not None:

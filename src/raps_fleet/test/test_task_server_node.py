@@ -48,7 +48,7 @@ class Graph:
                 Parameter("position_m", value=position_m), Parameter("soc", value=soc),
                 Parameter("step_s", value=STEP_S), Parameter("rate", value=RATE)]))
         return self.add(TaskServerNode(context=self.context, namespace=name, parameter_overrides=[
-            Parameter("feedback_period_s", value=0.05), *(Parameter(k, value=v) for k, v in server_params.items())]))
+            *(Parameter(k, value=v) for k, v in {"feedback_period_s": 0.05, **server_params}.items())]))
 
     def close(self) -> None:
         self.spin.stop()
@@ -142,6 +142,28 @@ def test_goals_complete_refuse_queue_and_cancel(graph):
     while commands[-1].mode != TaskCommand.MODE_HOLD and time.monotonic() < deadline:
         time.sleep(0.01)
     assert TaskCommand.MODE_HOLD in [c.mode for c in commands[-3:]]
+
+
+def test_each_phase_is_fed_back_even_when_shorter_than_the_feedback_period(graph):
+    server = graph.vehicle("v1", position_m=10.0, soc=0.8, feedback_period_s=60.0)
+    client_node = graph.add(rclpy.create_node("client", context=graph.context))
+    client = ActionClient(client_node, TaskAction, "/v1/task")
+    assert client.wait_for_server(timeout_sec=10.0)
+    deadline = time.monotonic() + 10.0
+    while server.vehicle is None and time.monotonic() < deadline:
+        time.sleep(0.01)
+    feedback = []
+    handle = send(client, [step(TaskStepMsg.KIND_DRIVE, target_chainage_m=30.0),
+                           step(TaskStepMsg.KIND_WORK, duration_s=2.0, equipment_power_w=3000.0)],
+                  task_id="short", feedback=lambda f: feedback.append(f.feedback))
+    assert wait(handle.get_result_async()).result.outcome == TaskAction.Result.OUTCOME_COMPLETED
+    # Taken (queued until the vehicle's next step), driving, working: one feedback each, the first at
+    # once, none from the 60 s period.
+    phases = [f.phase for f in feedback]
+    assert phases[0] in (TaskAction.Feedback.PHASE_QUEUED, TaskAction.Feedback.PHASE_DRIVING), phases
+    assert phases[-2:] == [TaskAction.Feedback.PHASE_DRIVING, TaskAction.Feedback.PHASE_WORKING], phases
+    assert [f.current_step for f in feedback] == sorted(f.current_step for f in feedback)
+    assert len(feedback) <= 3, phases
 
 
 def test_example_fleet_manager_dispatches_and_charges(graph):
