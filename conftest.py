@@ -53,6 +53,6 @@ os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
 
 def pytest_collection_modifyitems(config, items) -> None:
-    """The tier markers of pytest.ini (graph, broker, cluster, slow, serial): tests/tiers.py."""
+    """The tier markers of pytest.ini (graph, broker, cluster, slow, serial, alone): tests/tiers.py."""
     import tiers
     tiers.mark(items)

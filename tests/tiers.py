@@ -13,10 +13,11 @@ root conftest.py applies them at collection (``mark(items)``):
 - ``slow``: listed in ``SLOW`` below (measured, ``scripts/test --unit --durations=40``) or in a module
   of ``PATH_TIERS`` marked slow, without any of the above.
 
-``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadfile``), then the
-``serial`` tests alone: ``mark`` adds ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES``,
-what they assert holds on a loaded machine but not beside another worker on two cores (a real-time
-rate, a subscriber keeping up, a deadline).
+``scripts/test`` runs the default set on parallel workers (pytest-xdist, ``--dist loadfile``) at the
+lowest priority, beside them the ``serial`` tests at normal priority, then the ``alone`` tests by
+themselves: ``mark`` adds ``serial`` to the tests of ``SERIAL`` and ``SERIAL_MODULES`` (what they assert
+holds on a loaded machine but not beside another worker of the same priority on two cores: a real-time
+rate, a deadline) and ``alone`` to those of ``ALONE`` (a subscriber keeping up with a flat-out graph).
 """
 from __future__ import annotations
 
@@ -53,16 +54,20 @@ SLOW = frozenset({
     "test_cell_models.py::test_the_fit_recovers_a_known_cell",
 })
 
-# Test node ids (file name::function) run alone, after the parallel workers (the serial marker): wall-clock
-# assertions measured to fail beside another worker (test_default_subscriber: 1 of 1 with -n 2 at load
-# 17; the bridge's state count in 4 s of wall time: 1 of 1 at load 20), or on a real-time rate (live
-# mode at 10 x) or a deadline (15 s to stop 50 nodes).
+# Test node ids (file name::function) run beside the parallel workers in a pytest of their own at normal
+# priority, the workers at the lowest (scripts/test): wall-clock assertions measured to fail beside another
+# worker at the same priority (the bridge's state count in 4 s of wall time: 1 of 1 at load 20), on a
+# real-time rate (live mode at 10 x) or a deadline (15 s to stop 50 nodes).
 # Every test of the SERIAL_MODULES (file names) is serial: live mode's graphs step in real time.
 SERIAL_MODULES = frozenset({"test_live.py", "test_live_service.py"})
 SERIAL = frozenset({
     "test_mqtt_bridge.py::test_orders_and_instant_actions_over_mosquitto",
-    "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
     "test_graph_reliability.py::test_sigterm_during_a_large_start_up_ends_within_15_s",
+})
+# ... and these after everything else, alone on the machine: a Python subscriber with the default QoS
+# keeping up with a flat-out graph (missed steps beside lowest-priority workers too, 1 of 1).
+ALONE = frozenset({
+    "test_default_subscriber.py::test_a_default_subscriber_started_before_the_run_hears_every_step",
 })
 
 
@@ -152,15 +157,16 @@ def mark(items: list[pytest.Item]) -> None:
         if not tiers and "timeout" not in present:
             item.add_marker(pytest.mark.timeout(UNIT_TIMEOUT_S))
         node = f"{item.path.name}::{getattr(item, 'originalname', item.name)}"
-        serial = item.path.name in SERIAL_MODULES or node in SERIAL
-        if serial and "serial" not in present:
+        if node in ALONE and "alone" not in present:
+            item.add_marker(pytest.mark.alone)
+        elif (item.path.name in SERIAL_MODULES or node in SERIAL) and "serial" not in present:
             item.add_marker(pytest.mark.serial)
 
 
-def serial_files(paths: list[str]) -> list[str]:
-    """The test files under ``paths`` (folders or files) that hold serial tests: what scripts/test
-    collects for its serial run."""
-    names = SERIAL_MODULES | {node.split("::")[0] for node in SERIAL}
+def files_of(nodes: frozenset[str], modules: frozenset[str], paths: list[str]) -> list[str]:
+    """The test files under ``paths`` (folders or files) that hold any of ``nodes`` (file::function) or
+    are among ``modules``: what scripts/test collects for its serial and alone runs."""
+    names = modules | {node.split("::")[0] for node in nodes}
     found: list[str] = []
     for path in map(Path, paths):
         candidates = [path] if path.is_file() else sorted(path.rglob("test_*.py"))
@@ -170,6 +176,7 @@ def serial_files(paths: list[str]) -> list[str]:
 
 if __name__ == "__main__":
     import sys
-    if sys.argv[1:2] != ["--serial-files"]:
-        sys.exit("usage: tiers.py --serial-files PATH...")
-    sys.stdout.write("".join(f"{path}\n" for path in serial_files(sys.argv[2:])))
+    runs = {"--serial-files": (SERIAL, SERIAL_MODULES), "--alone-files": (ALONE, frozenset())}
+    if len(sys.argv) < 2 or sys.argv[1] not in runs:
+        sys.exit("usage: tiers.py --serial-files|--alone-files PATH...")
+    sys.stdout.write("".join(f"{path}\n" for path in files_of(*runs[sys.argv[1]], sys.argv[2:])))
