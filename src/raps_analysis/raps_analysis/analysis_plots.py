@@ -145,11 +145,14 @@ def efficiency_speed(series: Mapping[str, np.ndarray], result: Mapping[str, Any]
     ax.plot(3.6 * speed[use][s], 100.0 * eff[use][s], ".", ms=2, alpha=0.3, label="samples (motoring)")
     curve = result["efficiency_vs_speed"]
     ax.plot(3.6 * np.asarray(curve["speed_mps"]), 100.0 * np.asarray(curve["efficiency"]), "o-",
-            color="tab:red", label="energy-weighted per speed bin (steady and transient)")
-    steady = result["fig14"]["curves"]["steady"] if "fig14" in result else None
-    if steady and steady["speed_mps"]:
-        ax.plot(3.6 * np.asarray(steady["speed_mps"]), 100.0 * np.asarray(steady["efficiency"]), "s--",
-                color="tab:green", ms=4, label="energy-weighted per speed bin, steady speed only")
+            color="tab:red", label="wheel/DC, energy-weighted per speed bin (steady and transient)")
+    curves = result["fig14"]["curves"] if "fig14" in result else {}
+    for key, style, color, what in (("steady", "s--", "tab:green", "wheel/DC per speed bin, steady speed only"),
+                                    ("eq26_all", "^-", "tab:blue", "eq. 26, shaft/DC per speed bin (all)")):
+        c = curves.get(key)
+        if c and c["speed_mps"]:
+            ax.plot(3.6 * np.asarray(c["speed_mps"]), 100.0 * np.asarray(c["efficiency"]), style,
+                    color=color, ms=4, label=what)
     for speed_kmh, seed_eff, _ in fig14.SEED_POINTS:
         ax.plot(speed_kmh, 100.0 * seed_eff, "D", ms=9, color="black",
                 label=f"seed 002: {100.0 * seed_eff:.1f} % at {speed_kmh:g} km/h (its text; Fig. 14 unreadable)")

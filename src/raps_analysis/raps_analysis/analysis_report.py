@@ -55,9 +55,15 @@ def _table(header: tuple[str, ...], rows: list[tuple[Any, ...]]) -> list[str]:
 
 # What a KPI is where its key does not say it (the efficiency headline was read as the seed's steady 86.7 %).
 KPI_MEANING = {
-    "peak_propulsion_efficiency": "transient peak: the best single motoring interval, accelerating ones included",
-    "propulsion_efficiency_steady_peak": "steady-speed peak (|dv/dt| <= 0.01 m/s²): the one to set against "
-                                         "seed 002's 86.7 % at 9 km/h",
+    "peak_propulsion_efficiency": "wheel / DC power (gearbox, motor, inverter), transient peak: the best single "
+                                  "motoring interval, accelerating ones included",
+    "propulsion_efficiency_steady_peak": "wheel / DC power (gearbox, motor, inverter), steady-speed peak "
+                                         "(|dv/dt| <= 0.01 m/s²)",
+    "propulsion_efficiency_eq26_peak": "seed 002 eq. 26 as its test measured it: motor shaft / DC power (motor, "
+                                       "inverter), best single motoring interval; the one to set against its "
+                                       "86.7 % at 9 km/h, reached on a 20 m track at the end of an acceleration",
+    "propulsion_efficiency_eq26_steady_peak": "seed 002 eq. 26: motor shaft / DC power, steady-speed peak "
+                                              "(|dv/dt| <= 0.01 m/s², cruise)",
 }
 
 

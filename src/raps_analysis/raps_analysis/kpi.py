@@ -25,7 +25,14 @@ Semantics
   same interval; no DC/DC: the drive's DC power is the battery's. Seed 002 eq. 26 prints
   η = P_electrical / P_mechanical, which exceeds 1 when motoring; the physically meaningful inverse is
   used. ``propulsion_efficiency_steady_peak`` is the same over steady-speed intervals only
-  (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``). NaN when no sample qualifies.
+  (|Δv|/dt ≤ ``STEADY_ACCEL_MPS2``). NaN when no sample qualifies. Both are wheel / DC: gearbox,
+  motor and inverter losses.
+- ``propulsion_efficiency_eq26_peak`` and ``propulsion_efficiency_eq26_steady_peak``: the same peaks of
+  seed 002 eq. 26 as its test can have measured it (inverted as above): motor shaft power over the
+  drive's DC power, ``drive_state.shaft_power_w / dc_power_w`` (motor and inverter losses, no gearbox).
+  The seed's test measured the motor's torque and speed ("a resolver mounted on the axis of the
+  electric motor", §5), not the wheel's; :mod:`raps_analysis.fig14` gives the reasoning. NaN for a
+  series without ``drive_state.shaft_power_w``.
 - Energy audit (FASTSim style, sources = sinks + losses): at every step k ≥ 1, with the pairing above,
       pack.power_w[k] + genset[k−1] + charger[k−1] = drive dc[k−1] + aux[k−1] + equipment[k−1]
                                       + chopper.power_w[k] + unabsorbed[k] − pack.unserved_power_w[k]
@@ -83,25 +90,35 @@ def balance_residual_w(series: Mapping[str, np.ndarray]) -> np.ndarray:
 
 
 def propulsion_samples(series: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
-    """Per drive sample k = 2..N: the accounted interval's mean speed, efficiency, DC power, motoring flag."""
+    """Per drive sample k = 2..N: the accounted interval's mean speed, efficiency, DC and shaft power,
+    motoring flag."""
     speed = series["odometry.speed_mps"]
+    shaft = series.get("drive_state.shaft_power_w")
     return {
         "speed_mps": 0.5 * (speed[:-2] + speed[1:-1]),
         "speed_change_mps": speed[1:-1] - speed[:-2],
         "efficiency": series["drive_state.efficiency"][2:],
         "dc_power_w": series["drive_state.dc_power_w"][2:],
+        "shaft_power_w": np.full(max(len(speed) - 2, 0), math.nan) if shaft is None else shaft[2:],
         "motoring": series["drive_state.mode"][2:] == 1,
     }
 
 
 def propulsion_efficiency(series: Mapping[str, np.ndarray], dt_s: float, *,
-                          steady_only: bool = False) -> np.ndarray:
-    """Wheel / DC efficiency for k = 2..N where motoring with P_DC ≥ the floor; NaN elsewhere."""
+                          steady_only: bool = False, eq26: bool = False) -> np.ndarray:
+    """Wheel / DC efficiency (``eq26``: shaft / DC) for k = 2..N where motoring with P_DC ≥ the floor;
+    NaN elsewhere."""
     p = propulsion_samples(series)
-    ok = p["motoring"] & (p["dc_power_w"] >= MIN_PROPULSION_POWER_W) & np.isfinite(p["efficiency"])
+    if eq26:
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # A series whose shaft power stayed at its default 0 while motoring has not measured it.
+            eff = np.where(p["shaft_power_w"] > 0.0, p["shaft_power_w"] / p["dc_power_w"], math.nan)
+    else:
+        eff = p["efficiency"]
+    ok = p["motoring"] & (p["dc_power_w"] >= MIN_PROPULSION_POWER_W) & np.isfinite(eff)
     if steady_only:
         ok &= np.abs(p["speed_change_mps"]) <= STEADY_ACCEL_MPS2 * dt_s
-    return np.where(ok, p["efficiency"], math.nan)
+    return np.where(ok, eff, math.nan)
 
 
 def _nanmax(values: np.ndarray) -> float:
@@ -146,6 +163,8 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
 
     peak = _nanmax(propulsion_efficiency(series, dt_s))
     steady_peak = _nanmax(propulsion_efficiency(series, dt_s, steady_only=True))
+    eq26_peak = _nanmax(propulsion_efficiency(series, dt_s, eq26=True))
+    eq26_steady_peak = _nanmax(propulsion_efficiency(series, dt_s, steady_only=True, eq26=True))
     return {
         "sim_time_s": float(series["time_s"][-1] - series["time_s"][0]),
         "energy_consumed_kwh": float(consumed),
@@ -163,6 +182,8 @@ def compute(series: Mapping[str, np.ndarray], dt_s: float, *,
         "soc_estimated_end": float(series["pack.soc_estimated"][-1]),
         "peak_propulsion_efficiency": peak,
         "propulsion_efficiency_steady_peak": steady_peak,
+        "propulsion_efficiency_eq26_peak": eq26_peak,
+        "propulsion_efficiency_eq26_steady_peak": eq26_steady_peak,
         "energy_balance_error_kwh": error_kwh,
         "energy_balance_relative_error": relative,
         "energy_throughput_kwh": throughput_kwh,
@@ -184,8 +205,13 @@ RUN_SUMMARY = (("sim_time_s", "simulated time", "{:.1f}"), ("wall_time_s", "wall
                ("energy_charger_kwh", "charger to bus", "{:.4f}"), ("fuel_kg", "fuel", "{:.4f}"),
                ("co2_kg", "CO2", "{:.4f}"), ("soc_start", "SOC start", "{:.4f}"), ("soc_end", "SOC end", "{:.4f}"),
                ("soc_estimated_end", "SOC estimated end", "{:.4f}"),
-               ("peak_propulsion_efficiency", "peak propulsion efficiency (transient)", "{:.4f}"),
-               ("propulsion_efficiency_steady_peak", "peak propulsion efficiency (steady speed)", "{:.4f}"),
+               ("peak_propulsion_efficiency", "peak propulsion efficiency, wheel/DC (transient)", "{:.4f}"),
+               ("propulsion_efficiency_steady_peak", "peak propulsion efficiency, wheel/DC (steady speed)",
+                "{:.4f}"),
+               ("propulsion_efficiency_eq26_peak", "peak drive efficiency, shaft/DC (eq. 26, transient)",
+                "{:.4f}"),
+               ("propulsion_efficiency_eq26_steady_peak", "peak drive efficiency, shaft/DC (eq. 26, steady)",
+                "{:.4f}"),
                ("energy_balance_error_kwh", "energy balance error", "{:.3e}"))
 
 
