@@ -158,15 +158,18 @@ def efficiency_speed(series: Mapping[str, np.ndarray], result: Mapping[str, Any]
                 label=f"seed 002: {100.0 * seed_eff:.1f} % at {speed_kmh:g} km/h (its text; Fig. 14 unreadable)")
     peaks = efficiency_peaks(series)
     title = "Propulsion efficiency against speed (cf. seed 002 Fig. 14)"
-    for key, marker, color, what in (("steady", "s", "tab:green", "steady-speed peak"),
-                                     ("transient", "*", "tab:purple", "transient peak (any interval)")):
+    for key, marker, color, what in (("steady", "s", "tab:green", "wheel/DC steady-speed peak"),
+                                     ("transient", "*", "tab:purple", "wheel/DC transient peak (any interval)")):
         eff_peak, speed_peak = peaks[key]
         if np.isfinite(eff_peak):
             ax.plot(3.6 * speed_peak, 100.0 * eff_peak, marker, ms=11, color=color,
                     label=f"{what}: {eff_peak:.3f} at {3.6 * speed_peak:.1f} km/h")
     if np.isfinite(peaks["transient"][0]):
-        title += (f"\ntransient peak {peaks['transient'][0]:.3f}, steady-speed peak "
+        title += (f"\nwheel/DC: transient peak {peaks['transient'][0]:.3f}, steady-speed peak "
                   f"{peaks['steady'][0]:.3f}")
+    row = result["fig14"]["rows"][0] if "fig14" in result and result["fig14"]["rows"] else None
+    if row is not None and np.isfinite(row["eq26_peak"]):
+        title += f"; eq. 26 shaft/DC: {row['eq26_peak']:.3f}, {row['eq26_steady_peak']:.3f}"
     ax.set_xlabel("speed [km/h]")
     ax.set_ylabel("propulsion efficiency [%]")
     ax.set_ylim(0, 100)

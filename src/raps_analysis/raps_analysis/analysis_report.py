@@ -58,12 +58,12 @@ KPI_MEANING = {
     "peak_propulsion_efficiency": "wheel / DC power (gearbox, motor, inverter), transient peak: the best single "
                                   "motoring interval, accelerating ones included",
     "propulsion_efficiency_steady_peak": "wheel / DC power (gearbox, motor, inverter), steady-speed peak "
-                                         "(|dv/dt| <= 0.01 m/s²)",
+                                         "(dv/dt within ±0.01 m/s²)",
     "propulsion_efficiency_eq26_peak": "seed 002 eq. 26 as its test measured it: motor shaft / DC power (motor, "
                                        "inverter), best single motoring interval; the one to set against its "
                                        "86.7 % at 9 km/h, reached on a 20 m track at the end of an acceleration",
     "propulsion_efficiency_eq26_steady_peak": "seed 002 eq. 26: motor shaft / DC power, steady-speed peak "
-                                              "(|dv/dt| <= 0.01 m/s², cruise)",
+                                              "(dv/dt within ±0.01 m/s², cruise)",
 }
 
 

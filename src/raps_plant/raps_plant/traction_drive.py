@@ -15,8 +15,9 @@ gear travels on with the force as ``DriveState.direction`` (vehicle_dynamics.py 
 Braking the drive cannot deliver electrically (envelope, regen power limit, standstill) is handed
 to the friction brakes as ``friction_brake_force_n`` at the wheel. The drive never pushes against its
 gear. At zero torque the inverter is gated off: no losses are drawn from the bus.
-``DriveState.efficiency`` is the propulsion efficiency between wheel and DC bus, gearbox included
-(the sense of seed 002 eq. 26), in the direction of the power flow; NaN when idle.
+``DriveState.efficiency`` is the propulsion efficiency between wheel and DC bus, gearbox included,
+in the direction of the power flow; NaN when idle. Seed 002 eq. 26 as its test measured it (motor
+torque and speed, no wheel sensor) is shaft_power_w / dc_power_w (raps_analysis.fig14).
 The drive does not apply the pack's discharge limit: the supervisor commands within it.
 It caps its force at the adhesion limit μ·share·M·g·cos θ (``adhesion_force_limit_n``, the vehicle's
 figure), so the vehicle never has to cap it.

@@ -143,9 +143,10 @@ def print_summary(result: dict) -> None:
     print(f"SOC {soc['start']:.3f} -> {soc['end']:.3f}, window [{soc['min']:.3f}, {soc['max']:.3f}], "
           f"DOD {soc['depth_of_discharge']:.3f}; estimation error RMS {soc['estimation_error_rms']:.4f}, "
           f"max {soc['estimation_error_max']:.4f}")
-    print(f"propulsion efficiency: best speed bin {result['efficiency_peak']:.3f} (energy-weighted), peak "
-          f"{k['peak_propulsion_efficiency']} (transient), {k.get('propulsion_efficiency_steady_peak')} "
-          "(steady speed)")
+    print(f"propulsion efficiency, wheel/DC: best speed bin {result['efficiency_peak']:.3f} (energy-weighted), "
+          f"peak {k['peak_propulsion_efficiency']} (transient), {k.get('propulsion_efficiency_steady_peak')} "
+          f"(steady speed); seed 002 eq. 26, shaft/DC: peak {k.get('propulsion_efficiency_eq26_peak')} "
+          f"(transient), {k.get('propulsion_efficiency_eq26_steady_peak')} (steady speed)")
     if result.get("recorded_to_end") is False:
         print("life verdict: none, the recording ends before the mission finished (a part of a day's "
               "mission says nothing about the pack's life)")
