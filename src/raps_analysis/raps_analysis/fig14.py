@@ -179,7 +179,8 @@ def compare(series: Mapping[str, np.ndarray], bin_mps: float = SPEED_BIN_MPS) ->
     if np.any(np.isfinite(best)):
         v_best = float(speed[int(np.nanargmax(best))])
         highest_kmh = KMH_PER_MPS * v_best
-        high_holds = math.floor(v_best / bin_mps + 0.5) == math.floor(float(np.max(speed[motoring])) / bin_mps + 0.5)
+        top = float(np.max(speed[motoring | np.isfinite(best)]))
+        high_holds = math.floor(v_best / bin_mps + 0.5) == math.floor(top / bin_mps + 0.5)
     return {"rows": rows, "curves": curves, "trend": SEED_TREND, "trend_lowest_kmh": lowest_kmh,
             "trend_holds": low_holds, "highest_kmh": highest_kmh, "highest_at_top_speed": high_holds,
             "not_readable": NOT_READABLE}
