@@ -154,11 +154,11 @@ def test_each_phase_is_fed_back_even_when_shorter_than_the_feedback_period(graph
         time.sleep(0.01)
     feedback = []
     handle = send(client, [step(TaskStepMsg.KIND_DRIVE, target_chainage_m=30.0),
-                           step(TaskStepMsg.KIND_WORK, duration_s=2.0, equipment_power_w=3000.0)],
+                           step(TaskStepMsg.KIND_WORK, duration_s=20.0, equipment_power_w=3000.0)],
                   task_id="short", feedback=lambda f: feedback.append(f.feedback))
     assert wait(handle.get_result_async()).result.outcome == TaskAction.Result.OUTCOME_COMPLETED
-    # Taken (queued until the vehicle's next step), driving, working: one feedback each, the first at
-    # once, none from the 60 s period.
+    # Taken (queued until the vehicle's next step), driving, working (20 s at RATE 100: 0.2 s of wall
+    # time): one feedback each, the first at once, none from the 60 s period.
     phases = [f.phase for f in feedback]
     assert phases[0] in (TaskAction.Feedback.PHASE_QUEUED, TaskAction.Feedback.PHASE_DRIVING), phases
     assert phases[-2:] == [TaskAction.Feedback.PHASE_DRIVING, TaskAction.Feedback.PHASE_WORKING], phases

@@ -220,8 +220,10 @@ def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, work
 
     def keep(row: dict[str, Any]) -> None:
         full = with_inputs(row, study, row["variant"])
-        journal.append(full)
+        # In memory first: SIGTERM raises between any two lines, and a row already journalled but not
+        # kept here would be missing from results.parquet (the journal's last line, if cut, is mended).
         rows[full["variant"]] = full
+        journal.append(full)
 
     status = "finished"
     try:
