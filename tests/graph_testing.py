@@ -62,13 +62,15 @@ def write_mission(directory: Path, text: str = SHORT_MISSION) -> Path:
     return path
 
 
-def raps_run_command(*args: str) -> list[str]:
-    return ["python", "-m", "raps_bringup.cli", "run", *args]
+def raps_run_command(*args: str, plots: bool = False) -> list[str]:
+    """``raps run ARGS``; without its PNG plots (``--no-plots``, most of a second of CPU a run) unless
+    ``plots``: the tests that look at a graph run's plots ask for them."""
+    return ["python", "-m", "raps_bringup.cli", "run", *args, *(() if plots else ("--no-plots",))]
 
 
-def run_raps(args: Sequence[str], test_index: int, timeout_s: float = 180.0
+def run_raps(args: Sequence[str], test_index: int, timeout_s: float = 180.0, plots: bool = False
              ) -> subprocess.CompletedProcess:
-    return ros_helpers.run(raps_run_command(*args), timeout_s, env=environment(test_index))
+    return ros_helpers.run(raps_run_command(*args, plots=plots), timeout_s, env=environment(test_index))
 
 
 def last_json(stdout: str) -> dict:

@@ -141,6 +141,20 @@ def test_raps_run_inprocess_through_the_cli(tmp_path, capsys):
     assert kpis["energy_traction_kwh"] < 2e-3 and kpis["energy_regen_kwh"] > 0.0
 
 
+def test_no_plots_writes_the_report_without_them(tmp_path, capsys):
+    from raps_bringup.cli import main as cli
+    mission = tmp_path / "m.yaml"
+    mission.write_text("mission:\n  name: tiny\n  phases:\n    - {kind: traction, speed_mps: 2.0, distance_m: 8.0}\n")
+    for out, extra in ((tmp_path / "with", []), (tmp_path / "without", ["--no-plots"])):
+        assert cli.main(["run", "--engine", "inprocess", "--mission", str(mission), "--out", str(out), *extra]) == 0
+    assert "no plots (--no-plots)" in capsys.readouterr().out
+    assert sorted(p.name for p in (tmp_path / "with" / "plots").glob("*.png"))
+    assert not (tmp_path / "without" / "plots").exists()
+    # the same report but for its plot section
+    assert "](plots/" in (tmp_path / "with" / "report.md").read_text()
+    assert "](plots/" not in (tmp_path / "without" / "report.md").read_text()
+
+
 def test_raps_run_takes_the_step_from_the_configuration_unless_given(tmp_path, capsys):
     from raps_bringup.cli import main as cli
     mission = tmp_path / "m.yaml"

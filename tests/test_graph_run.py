@@ -19,7 +19,7 @@ def graph_run(tmp_path_factory):
     mission = gt.write_mission(tmp)
     out = tmp / "run"
     completed = gt.run_raps(["--mission", str(mission), "--gradient-permille", str(GRADIENT_PERMILLE),
-                             "--out", str(out), "--json"], test_index=0)
+                             "--out", str(out), "--json"], test_index=0, plots=True)
     assert completed.returncode == 0, completed.stderr
     return mission, out, gt.last_json(completed.stdout)
 
@@ -42,6 +42,7 @@ def test_graph_run_writes_bag_and_report(graph_run):
     _, out, graph = graph_run
     assert graph["bag"] == str(out / "bag")
     assert (out / "report.md").is_file()
+    assert sorted(p.name for p in (out / "plots").glob("*.png")) and "](plots/" in (out / "report.md").read_text()
     series, meta = bag_reader.read_series(out / "bag")
     assert series["mission_phase.finished"][-1] == 1.0
     assert not series["mission_phase.finished"][:-1].any()

@@ -108,7 +108,7 @@ def _check_model_topics(bag_dir, vehicle: str) -> dict[str, list]:
 def test_the_apla100e_bag_holds_tf_tf_static_and_robot_description(tmp_path):
     mission = gt.write_mission(tmp_path)
     done = gt.run_raps(["--mission", str(mission), "--gradient-permille", "10", "--out", str(tmp_path / "run")],
-                       test_index=24)
+                       test_index=24, plots=True)
     assert done.returncode == 0, done.stderr
     # raps run says where the report and the plots are (and, not on a terminal, no progress line)
     assert f"report {tmp_path / 'run' / 'report.md'}; plots in {tmp_path / 'run' / 'plots'}" in done.stdout
@@ -123,6 +123,8 @@ def test_the_service_van_bag_holds_odometry_tf_and_its_model(tmp_path):
     done = gt.run_raps(["--vehicle", "service_van", "--set", "day.work_sites=0", "--out", str(tmp_path / "run")],
                        test_index=25, timeout_s=120.0)
     assert done.returncode == 0, done.stderr
+    # --no-plots (graph_testing's default): the report without its plots
+    assert (tmp_path / "run" / "report.md").is_file() and not (tmp_path / "run" / "plots").exists()
     messages = _check_model_topics(tmp_path / "run" / "bag", "service_van")
     odom = [m for _, m in messages["/odom"]]
     assert odom[-1].pose.pose.position.x > 1000.0          # a UDDS leg drives 12 km

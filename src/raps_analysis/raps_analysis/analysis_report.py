@@ -179,12 +179,13 @@ def write_report(path: str | Path, result: Mapping[str, Any], plots: Mapping[str
 
 def write_run_report(out_dir: str | Path, series: Mapping[str, Any], *, co2_kg_per_kg_fuel: float,
                      config: str | Path, title: str = "RAPS run report",
-                     notes: list[str] | None = None, day: Any = None) -> Path:
-    """Analyse ``series``, plot into ``out_dir/plots`` and write ``out_dir/report.md`` with the sizing.
+                     notes: list[str] | None = None, day: Any = None, plots: bool = True) -> Path:
+    """Analyse ``series``, plot into ``out_dir/plots`` (unless not ``plots``) and write
+    ``out_dir/report.md`` with the sizing.
 
     ``day``: the duty day (raps_analysis.duty_day.DutyDay) the battery life is counted for; default the
     ``duty_day`` section of ``config``."""
-    from raps_analysis import analysis, analysis_plots, duty_day, sizing
+    from raps_analysis import analysis, duty_day, sizing
     out_dir = Path(out_dir)
     if day is None:
         try:
@@ -193,7 +194,10 @@ def write_run_report(out_dir: str | Path, series: Mapping[str, Any], *, co2_kg_p
             day = None
     result = analysis.analyze(series, co2_kg_per_kg_fuel=co2_kg_per_kg_fuel, day=day)
     failures: list[tuple[Path, str]] = []
-    pngs = analysis_plots.plot_all(series, result, out_dir / "plots", failures=failures)
+    pngs: dict[str, Path] = {}
+    if plots:
+        from raps_analysis import analysis_plots          # matplotlib: a third of a second to import
+        pngs = analysis_plots.plot_all(series, result, out_dir / "plots", failures=failures)
     try:
         sized = sizing.size_from_file(config)
         extra: list[str] = []

@@ -16,7 +16,6 @@ from raps_service import service_kpi
 from raps_service.service_config import ServiceConfig
 from raps_service.service_engine import run
 from raps_service.pack_study import study, table_lines
-from raps_service.service_plots import plot_all
 from raps_service.powertrain import LOSS_FIELDS
 from raps_service.service_kpi import J_PER_KWH
 
@@ -137,18 +136,22 @@ def render(series: Mapping[str, np.ndarray], k: Mapping[str, Any], cfg: ServiceC
 
 
 def write_report(out_dir: str | Path, series: Mapping[str, np.ndarray], kpis: Mapping[str, Any], cfg: ServiceConfig,
-                 pack_rows: Sequence[Mapping[str, Any]] | None = None) -> Path:
-    """Plots into ``out_dir/plots`` and ``out_dir/report.md``; returns the report's path."""
+                 pack_rows: Sequence[Mapping[str, Any]] | None = None, plots: bool = True) -> Path:
+    """Plots into ``out_dir/plots`` (unless not ``plots``) and ``out_dir/report.md``; returns the
+    report's path."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    plots = plot_all(series, kpis, cfg, out / "plots")
+    pngs: dict[str, Path] = {}
+    if plots:
+        from raps_service.service_plots import plot_all   # matplotlib: a third of a second to import
+        pngs = plot_all(series, kpis, cfg, out / "plots")
     path = out / "report.md"
-    path.write_text(render(series, kpis, cfg, plots, out, pack_rows))
+    path.write_text(render(series, kpis, cfg, pngs, out, pack_rows))
     return path
 
 
 def run_and_report(cfg: ServiceConfig, out: str | Path | None = None, *, packs: bool = False,
-                   as_json: bool = False) -> None:
+                   as_json: bool = False, plots: bool = True) -> None:
     """A service day in-process, as ``raps run --vehicle ... --engine inprocess`` prints it: the summary
     table, the report in ``out`` (with the Table 3-1 pack study when ``packs``), the KPIs as one JSON
     line last when ``as_json``."""
@@ -157,6 +160,6 @@ def run_and_report(cfg: ServiceConfig, out: str | Path | None = None, *, packs: 
           f"step {kpis['step_s']:g} s, in-process backward-looking engine")
     service_kpi.print_summary(kpis)
     if out:
-        print(f"report: {write_report(out, series, kpis, cfg, study(cfg) if packs else None)}")
+        print(f"report: {write_report(out, series, kpis, cfg, study(cfg) if packs else None, plots=plots)}")
     if as_json:
         print(json.dumps(json_ready(kpis), sort_keys=True))

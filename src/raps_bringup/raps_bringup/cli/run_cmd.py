@@ -164,6 +164,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="the bag's MCAP chunk compression (default: zstd, as rosbag2's MCAP storage)")
     parser.add_argument('--json', action='store_true',
                         help='print the KPIs as one JSON object on stdout')
+    parser.add_argument('--no-plots', dest='plots', action='store_false',
+                        help='write the report without its PNG plots (less than a second each run; '
+                             '`raps analyze BAG --plots DIR` makes them later)')
     parser.add_argument('--packs', action='store_true',
                         help='a service vehicle: add the Table 3-1 pack study to its report (minutes)')
     overrides.add_arguments(parser)

@@ -187,7 +187,7 @@ def _report(args: RunOptions, cfg: GraphConfig, vehicles: tuple[FleetVehicle, ..
         if not kpis.get("mission_completed", completed):
             status = status or EXIT_MISSION_INCOMPLETE
         run_report.write_report(out_dir, own, v.namespace, series, v.inputs.mission.name,
-                                notes=[f"ROS domain {result.domain_id}"], day=day)
+                                notes=[f"ROS domain {result.domain_id}"], day=day, plots=args.plots)
         all_kpis[v.namespace] = kpis
         print(f"vehicle {v.namespace}:")
         kpi.print_summary(kpis, False)

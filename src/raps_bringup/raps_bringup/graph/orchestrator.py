@@ -169,7 +169,7 @@ def _report(args: RunOptions, cfg: GraphConfig, plan: RunPlan, result: Any, out_
                   file=sys.stderr)
         try:
             reports[ns] = run_report.write_report(out_dir, cfg, ns, series, plan.mission.name, notes=notes_ns,
-                                                  day=day)
+                                                  day=day, plots=args.plots)
         except run_report.analysis_report.UnwrittenFiles as unwritten:   # a full disk: the KPIs are still printed
             for line in unwritten.lines():
                 print(f"raps run: {line}", file=sys.stderr)
@@ -191,7 +191,8 @@ def _report(args: RunOptions, cfg: GraphConfig, plan: RunPlan, result: Any, out_
     print(f"{steps} steps in {result.wall_time_s:.2f} s wall (step 0 {first_step_s:.2f} s after the command "
           f"began); bag {cfg.bag_dir}; ROS domain {result.domain_id}")
     for ns, path in reports.items():
-        print(f"{ns + ': ' if ns else ''}report {path}; plots in {path.parent / 'plots'}")
+        print(f"{ns + ': ' if ns else ''}report {path}; "
+              + (f"plots in {path.parent / 'plots'}" if args.plots else "no plots (--no-plots)"))
     if args.json:
         document = dict(first, bag=str(cfg.bag_dir))
         if len(cfg.namespaces) > 1:

@@ -35,10 +35,12 @@ def report_dir(out_dir: Path, cfg: GraphConfig, namespace: str) -> Path:
 
 
 def write_report(out_dir: Path, cfg: GraphConfig, namespace: str, series: dict[str, Any],
-                 mission_name: str, notes: list[str] | None = None, day: Any = None) -> Path:
-    """The run report of one vehicle (Markdown with plots); its path. ``notes`` go into it (the ROS
-    domain, a mission that did not finish)."""
+                 mission_name: str, notes: list[str] | None = None, day: Any = None,
+                 plots: bool = True) -> Path:
+    """The run report of one vehicle (Markdown, with plots unless not ``plots``); its path. ``notes``
+    go into it (the ROS domain, a mission that did not finish)."""
     title = f"RAPS run report: {mission_name} (node graph{', ' + namespace if namespace else ''})"
     return analysis_report.write_run_report(report_dir(out_dir, cfg, namespace), series,
                                             co2_kg_per_kg_fuel=co2_factor(cfg.params_file),
-                                            config=cfg.params_file, title=title, notes=notes, day=day)
+                                            config=cfg.params_file, title=title, notes=notes, day=day,
+                                            plots=plots)

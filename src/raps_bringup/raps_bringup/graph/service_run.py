@@ -95,7 +95,7 @@ def main(args: RunOptions) -> int:
         raise CommandError(str(err)) from None
     if args.engine == "inprocess":
         from raps_service.service_report import run_and_report
-        run_and_report(cfg, args.out, packs=args.packs, as_json=args.json)
+        run_and_report(cfg, args.out, packs=args.packs, as_json=args.json, plots=args.plots)
         return 0
     out_dir = Path(args.out) if args.out else \
         Path("runs") / datetime.datetime.now().strftime("%Y%m%d-%H%M%S")
@@ -140,7 +140,7 @@ def _report(args: RunOptions, result: RunResult, gcfg: GraphConfig,
             print(f"vehicle {ns}:")
         service_kpi.print_summary(kpis)
         folder = out_dir if len(runs) == 1 else out_dir / ns.strip("/").replace("/", "_")
-        print(f"report: {write_report(folder, series, kpis, cfg, rows)}")
+        print(f"report: {write_report(folder, series, kpis, cfg, rows, plots=args.plots)}")
     print(f"{result.steps_committed - 1} steps in {result.wall_time_s:.2f} s wall; bag {gcfg.bag_dir}")
     if as_json:
         first = runs[gcfg.namespaces[0]][1]

@@ -251,8 +251,8 @@ def main(args: RunOptions) -> int:
                 out, series, co2_kg_per_kg_fuel=cfg.params["genset"].co2_per_fuel_kgpkg,
                 config=args.config or vehicle_config(), title=f"RAPS run report: {mission.name} (in-process)",
                 notes=[] if kpis["mission_completed"] else [kpis["mission_outcome"]],
-                day=cfg.extra.get("duty_day"))
-            print(f"report {path}")
+                day=cfg.extra.get("duty_day"), plots=args.plots)
+            print(f"report {path}{'' if args.plots else '; no plots (--no-plots)'}")
         except analysis_report.UnwrittenFiles as unwritten:   # a full disk: the KPIs below are still printed
             for line in unwritten.lines():
                 print(f"raps run: {line}", file=sys.stderr)

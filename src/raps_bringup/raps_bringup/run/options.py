@@ -43,6 +43,8 @@ class RunOptions:
     packs: bool = False
     # the bag's MCAP chunk compression (raps_bag.bag_writer.COMPRESSIONS)
     bag_compression: str = "zstd"
+    # --no-plots: the report without its PNG plots (raps analyze --plots makes them later from the bag)
+    plots: bool = True
 
     @property
     def namespaces(self) -> tuple[str, ...]:
