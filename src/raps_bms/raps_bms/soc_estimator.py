@@ -174,9 +174,10 @@ class SocEstimator:
         """The wake-up estimate from a rest voltage reading (averaged over ``rest_samples``).
 
         The posterior of (SOC, d) given the reading V = OCV(SOC) + d + noise, with a uniform prior on
-        SOC and d ~ N(0, σ_d²), moment-matched to a Gaussian on a grid of SOC: near the knee of the curve
-        the reading pins the SOC down, on the plateau it does not, and the σ says which. ``soc_error``
-        is added on purpose (a convergence test), its size to be covered by ``initial_soc_std``.
+        SOC and d ~ N(0, σ_d²), on a grid of SOC: its moments, and itself as a mixture (the estimate
+        until the model is linear over it). Near the knee of the curve the reading pins the SOC down, on
+        the plateau it does not, and the σ says which. ``soc_error`` is added on purpose (a convergence
+        test), its size to be covered by ``initial_soc_std``; that start is the Gaussian declared.
         """
         var_d = self.initial_ocv_offset_std_v ** 2
         var_v = self.voltage_noise_std_v ** 2 / self.rest_samples
