@@ -6,12 +6,13 @@ colcon runs setup.py) and calls :func:`compiled_modules`.
 
 Every package's compiled modules form one mypyc group (a shared library ``<package>__mypyc`` plus a
 shim per module, installed in that package's own prefix). The signal classes of raps_core, which
-every model builds and reads each step, are their own group (:data:`SIGNALS_GROUP`). A model
-package's build hands mypyc the signal module as a second group of the same build, so the models
-read and build the signals as native classes (struct fields, unboxed floats, direct constructor
-calls through raps_core's export table); only the package's own group is compiled and installed,
-and at run time it links to raps_core's library. Without that second group mypyc sees the signals
-as plain Python classes: every field read is a generic attribute lookup and every float is boxed.
+every model builds and reads each step, and their row writers are their own group (raps_core's
+``COMPILED``, :data:`SIGNALS_PACKAGE`). A model package's build hands mypyc that group as a second
+group of the same build, so the models read and build the signals as native classes (struct fields,
+unboxed floats, direct constructor calls through raps_core's export table); only the package's own
+group is compiled and installed, and at run time it links to raps_core's library. Without that
+second group mypyc sees the signals as plain Python classes: every field read is a generic attribute
+lookup and every float is boxed.
 The same way a package may link to other model packages' groups (``links``: raps_controller's
 in-process loop calls the plant's and the BMS's components natively); their module lists are read
 from those packages' setup.py (``COMPILED``), so the two builds agree on each group's export table.
@@ -19,8 +20,8 @@ from those packages' setup.py (``COMPILED``), so the two builds agree on each gr
 import os
 import sys
 
-# The package that owns the signal classes and the modules of its group (in its own folder).
-SIGNALS_GROUP = ('raps_core', ['signals'])
+# The package that owns the signal classes; its group (the modules of its COMPILED) every model links.
+SIGNALS_PACKAGE = 'raps_core'
 
 
 def _group_paths(package, modules, package_dir):
@@ -127,7 +128,7 @@ def compiled_modules(package, modules, links=()):
     target = os.path.join(build_base, 'mypyc_groups')
     own = _group_paths(package, modules, '.')
     groups = [(own, package)]
-    for other, other_modules in reversed([SIGNALS_GROUP, *links]):
+    for other, other_modules in reversed([compiled_list(SIGNALS_PACKAGE), *links]):
         if other != package:
             groups.insert(0, (_signal_sources(other, other_modules), other))
     sources = [path for paths, _ in groups for path in paths]

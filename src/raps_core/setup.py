@@ -5,8 +5,8 @@ from glob import glob
 from setuptools import setup
 
 package_name = 'raps_core'
-# The per-step signal classes are compiled (mypyc); the rest stays interpreted.
-COMPILED = ['signals']
+# The per-step signal classes and their row writers are compiled (mypyc); the rest stays interpreted.
+COMPILED = ['signals', 'signal_rows']
 # mypyc build of the model modules, shared by the packages; colcon runs setup.py here.
 MYPYC = runpy.run_path(os.path.join('..', 'mypyc_modules.py'))
 

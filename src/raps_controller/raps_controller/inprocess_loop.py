@@ -6,18 +6,19 @@ and the recording cost more than the supervisor and the plant models together (d
 2026-12-24). The step is the engine's (docs/DESIGN.md, "Components and their step"): every output at
 t_k from the others' outputs at t_{k-1}; the chopper, a leaf, follows the battery within the step.
 
-Recording: every numeric field of the seven recorded signals (ints and booleans as 0/1) goes as a
-little-endian float64 into one byte buffer per signal, a row per step in the field order of the
-signal's dataclass (``librt.strings.write_f64_le``, which mypyc compiles to a store: no float object
-per value, and the step's signal objects are freed at once instead of held for a conversion pass).
-MissionPhase's two strings go into lists. Every component's step is a native call: this package's
-build links to the plant's and the BMS's mypyc groups (src/mypyc_modules.py), so keyword arguments are
-matched when compiling, ``dt_s`` stays unboxed and the returned tuples are C structs.
+Recording: the seven recorded signals as rows of float64 (raps_core.signal_rows, one byte buffer per
+signal), written as they come, so the step's signal objects are freed at once instead of held for a
+conversion pass; MissionPhase's two strings go into lists. Every component's step is a native call:
+this package's build links to the plant's and the BMS's mypyc groups (src/mypyc_modules.py), so
+keyword arguments are matched when compiling, ``dt_s`` stays unboxed and the returned tuples are C
+structs.
 """
 from __future__ import annotations
 
-from librt.strings import BytesWriter, write_f64_le
+from librt.strings import BytesWriter
 
+from raps_core.signal_rows import (write_chopper, write_drive_command, write_drive_state, write_mission_phase,
+                                   write_odometry, write_pack, write_power_flow)
 from raps_core.signals import (ChopperState, DriveCommand, DriveState, MissionPhase, Odometry, PackState,
                                PowerFlow)
 from raps_bms.bms import Bms
@@ -46,115 +47,21 @@ class Rows:
 
     def append(self, cmd: DriveCommand, flow: PowerFlow, phase: MissionPhase, drive: DriveState,
                odom: Odometry, pack: PackState, chop: ChopperState) -> None:
-        _drive_command(self.cmd, cmd)
-        _power_flow(self.flow, flow)
-        _mission_phase(self.phase, phase)
+        write_drive_command(self.cmd, cmd)
+        write_power_flow(self.flow, flow)
+        write_mission_phase(self.phase, phase)
         self.mission.append(phase.mission)
         self.name.append(phase.name)
-        _drive_state(self.drive, drive)
-        _odometry(self.odom, odom)
-        _pack(self.pack, pack)
-        _chopper(self.chop, chop)
+        write_drive_state(self.drive, drive)
+        write_odometry(self.odom, odom)
+        write_pack(self.pack, pack)
+        write_chopper(self.chop, chop)
         self.count += 1
 
     def numeric(self) -> list[bytes]:
         """Each signal's float64 buffer, in row order."""
         return [w.getvalue() for w in (self.cmd, self.flow, self.phase, self.drive, self.odom, self.pack,
                                        self.chop)]
-
-
-def _b(value: bool) -> float:
-    return 1.0 if value else 0.0
-
-
-def _drive_command(w: BytesWriter, s: DriveCommand) -> None:
-    write_f64_le(w, s.torque_request_nm)
-    write_f64_le(w, s.regen_power_limit_w)
-    write_f64_le(w, float(s.direction))
-
-
-def _power_flow(w: BytesWriter, s: PowerFlow) -> None:
-    write_f64_le(w, s.aux_power_w)
-    write_f64_le(w, s.equipment_power_w)
-    write_f64_le(w, s.genset_power_w)
-    write_f64_le(w, s.genset_fuel_rate_kgps)
-    write_f64_le(w, s.genset_efficiency)
-    write_f64_le(w, _b(s.genset_on))
-    write_f64_le(w, _b(s.regen_enabled))
-    write_f64_le(w, _b(s.chopper_enabled))
-    write_f64_le(w, s.speed_reference_mps)
-    write_f64_le(w, s.speed_error_mps)
-    write_f64_le(w, s.soc_used)
-    write_f64_le(w, s.charger_power_w)
-
-
-def _mission_phase(w: BytesWriter, s: MissionPhase) -> None:
-    # mission and name (strings) go to Rows.mission / Rows.name.
-    write_f64_le(w, float(s.index))
-    write_f64_le(w, float(s.count))
-    write_f64_le(w, float(s.kind))
-    write_f64_le(w, s.elapsed_s)
-    write_f64_le(w, s.duration_s)
-    write_f64_le(w, s.target_distance_m)
-    write_f64_le(w, s.target_speed_mps)
-    write_f64_le(w, s.gradient_permille)
-    write_f64_le(w, _b(s.finished))
-
-
-def _drive_state(w: BytesWriter, s: DriveState) -> None:
-    write_f64_le(w, float(s.mode))
-    write_f64_le(w, s.torque_nm)
-    write_f64_le(w, s.torque_limit_nm)
-    write_f64_le(w, s.motor_speed_radps)
-    write_f64_le(w, s.tractive_force_n)
-    write_f64_le(w, s.friction_brake_force_n)
-    write_f64_le(w, s.shaft_power_w)
-    write_f64_le(w, s.dc_power_w)
-    write_f64_le(w, s.motor_loss_w)
-    write_f64_le(w, s.inverter_loss_w)
-    write_f64_le(w, s.gearbox_loss_w)
-    write_f64_le(w, s.efficiency)
-    write_f64_le(w, float(s.direction))
-
-
-def _odometry(w: BytesWriter, s: Odometry) -> None:
-    write_f64_le(w, s.position_m)
-    write_f64_le(w, s.speed_mps)
-    write_f64_le(w, s.gradient_permille)
-
-
-def _pack(w: BytesWriter, s: PackState) -> None:
-    write_f64_le(w, s.voltage_v)
-    write_f64_le(w, s.ocv_v)
-    write_f64_le(w, s.current_a)
-    write_f64_le(w, s.power_w)
-    write_f64_le(w, s.bus_demand_w)
-    write_f64_le(w, s.rejected_power_w)
-    write_f64_le(w, s.unserved_power_w)
-    write_f64_le(w, s.soc)
-    write_f64_le(w, s.soc_estimated)
-    write_f64_le(w, s.soc_error)
-    write_f64_le(w, s.soc_estimate_std)
-    write_f64_le(w, s.current_measured_a)
-    write_f64_le(w, s.voltage_measured_v)
-    write_f64_le(w, s.charge_power_limit_w)
-    write_f64_le(w, s.discharge_power_limit_w)
-    write_f64_le(w, s.loss_w)
-    write_f64_le(w, s.energy_out_j)
-    write_f64_le(w, s.energy_in_j)
-
-
-def _chopper(w: BytesWriter, s: ChopperState) -> None:
-    write_f64_le(w, _b(s.enabled))
-    write_f64_le(w, _b(s.active))
-    write_f64_le(w, s.bus_voltage_v)
-    write_f64_le(w, s.power_w)
-    write_f64_le(w, s.current_a)
-    write_f64_le(w, s.duty)
-    write_f64_le(w, s.requested_power_w)
-    write_f64_le(w, s.overflow_power_w)
-    write_f64_le(w, s.resistor_temperature_k)
-    write_f64_le(w, s.energy_j)
 
 
 class Lockstep:

@@ -7,9 +7,9 @@ group linked, so the call is native). The step is raps_service.service_engine's 
 output at t_k from the others' outputs at t_k-1.
 
 The cycle's part comes as one float64 row per interval (cycle_arrays.DRIVELINE_COLUMNS, little-endian) and is
-read with ``librt.strings.read_f64_le``; the recorded signals go the same way into a byte buffer each (the
-fields in their dataclass order, booleans and ints as 0/1 and floats), as raps_controller.inprocess_loop
-records the APLA100-E's.
+read with ``librt.strings.read_f64_le``; the recorded signals go the same way into a byte buffer each
+(raps_core.signal_rows: the fields in their dataclass order, booleans and ints as 0/1 and floats; the pack's
+with its writer there, the one raps_controller.inprocess_loop records the APLA100-E's with).
 """
 from __future__ import annotations
 
@@ -18,6 +18,7 @@ from typing import Final
 from librt.strings import BytesWriter, read_f64_le, write_f64_le
 
 from raps_bms.bms import Bms, BmsState
+from raps_core.signal_rows import f64_of_bool, write_pack
 from raps_core.signals import DriveState, PackState, PowerFlow
 from raps_service.powertrain import Driveline, EngineTerms, GeneratorTerms, Powertrain
 from raps_service.service_signals import PowertrainState, RapsCommand
@@ -29,7 +30,7 @@ ROW_VALUES: Final = 20
 
 
 class DayRows:
-    """The recorded samples: powertrain, command, pack (day_sim.PACK_FIELDS) and the loads, a row each."""
+    """The recorded samples: powertrain, command, pack and the loads (the auxiliary power), a row each."""
 
     def __init__(self) -> None:
         self.count = 0
@@ -41,7 +42,7 @@ class DayRows:
     def append(self, pt: PowertrainState, command: RapsCommand, pack: PackState, flow: PowerFlow) -> None:
         _powertrain(self.powertrain, pt)
         _command(self.command, command)
-        _pack(self.pack, pack)
+        write_pack(self.pack, pack)
         write_f64_le(self.flow, flow.aux_power_w)
         self.count += 1
 
@@ -49,15 +50,11 @@ class DayRows:
         return [w.getvalue() for w in (self.powertrain, self.command, self.pack, self.flow)]
 
 
-def _b(value: bool) -> float:
-    return 1.0 if value else 0.0
-
-
 def _powertrain(w: BytesWriter, s: PowertrainState) -> None:
     write_f64_le(w, float(s.gear))
-    write_f64_le(w, _b(s.braking))
-    write_f64_le(w, _b(s.engine_on))
-    write_f64_le(w, _b(s.engine_started))
+    write_f64_le(w, f64_of_bool(s.braking))
+    write_f64_le(w, f64_of_bool(s.engine_on))
+    write_f64_le(w, f64_of_bool(s.engine_started))
     write_f64_le(w, s.engine_speed_radps)
     write_f64_le(w, s.engine_torque_nm)
     write_f64_le(w, s.resist_torque_nm)
@@ -85,35 +82,19 @@ def _powertrain(w: BytesWriter, s: PowertrainState) -> None:
     write_f64_le(w, s.connection_loss_w)
     write_f64_le(w, s.generator_loss_w)
     write_f64_le(w, s.power_electronics_loss_w)
-    write_f64_le(w, _b(s.full_load_exceeded))
+    write_f64_le(w, f64_of_bool(s.full_load_exceeded))
 
 
 def _command(w: BytesWriter, s: RapsCommand) -> None:
-    write_f64_le(w, _b(s.engine_on))
-    write_f64_le(w, _b(s.regen_enabled))
-    write_f64_le(w, _b(s.charge_enabled))
-    write_f64_le(w, _b(s.pto_active))
-    write_f64_le(w, _b(s.stationary))
+    write_f64_le(w, f64_of_bool(s.engine_on))
+    write_f64_le(w, f64_of_bool(s.regen_enabled))
+    write_f64_le(w, f64_of_bool(s.charge_enabled))
+    write_f64_le(w, f64_of_bool(s.pto_active))
+    write_f64_le(w, f64_of_bool(s.stationary))
     write_f64_le(w, s.aux_follow_w)
     write_f64_le(w, s.max_dc_power_w)
     write_f64_le(w, s.soc_used)
-    write_f64_le(w, _b(s.charge_latched))
-
-
-def _pack(w: BytesWriter, s: PackState) -> None:
-    write_f64_le(w, s.voltage_v)
-    write_f64_le(w, s.ocv_v)
-    write_f64_le(w, s.current_a)
-    write_f64_le(w, s.power_w)
-    write_f64_le(w, s.bus_demand_w)
-    write_f64_le(w, s.rejected_power_w)
-    write_f64_le(w, s.unserved_power_w)
-    write_f64_le(w, s.soc)
-    write_f64_le(w, s.soc_estimated)
-    write_f64_le(w, s.soc_error)
-    write_f64_le(w, s.charge_power_limit_w)
-    write_f64_le(w, s.discharge_power_limit_w)
-    write_f64_le(w, s.loss_w)
+    write_f64_le(w, f64_of_bool(s.charge_latched))
 
 
 def driveline(pt: Powertrain, table: bytes, k: int, regen_enabled: bool) -> Driveline:

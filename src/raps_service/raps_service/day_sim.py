@@ -11,6 +11,7 @@ from dataclasses import fields
 import numpy as np
 
 from raps_bms.bms import Bms, BmsState
+from raps_core.signals import PackState
 from raps_service.service_config import ServiceConfig, build_body, build_powertrain
 from raps_service.cycle_arrays import DRIVELINE_COLUMNS, driveline_arrays, wheel_arrays
 from raps_service.day_loop import DayRows, run_day
@@ -22,10 +23,7 @@ from raps_service.service_supervisor import Supervisor
 WHEEL_FIELDS = tuple(f.name for f in fields(WheelDemand))
 POWERTRAIN_FIELDS = tuple(f.name for f in fields(PowertrainState))
 COMMAND_FIELDS = tuple(f.name for f in fields(RapsCommand))
-# The PackState fields a service day records (day_loop._pack writes them in this order).
-PACK_FIELDS = ("voltage_v", "ocv_v", "current_a", "power_w", "bus_demand_w", "rejected_power_w",
-               "unserved_power_w", "soc", "soc_estimated", "soc_error", "charge_power_limit_w",
-               "discharge_power_limit_w", "loss_w")
+PACK_FIELDS = tuple(f.name for f in fields(PackState))
 
 
 # The BMS of the last packs and its wake-up state (~1 ms: the rest-voltage estimate on a 2 000-point SOC
