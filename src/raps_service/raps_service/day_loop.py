@@ -19,7 +19,7 @@ from librt.strings import BytesWriter, read_f64_le, write_f64_le
 
 from raps_bms.bms import Bms, BmsState
 from raps_core.signal_rows import f64_of_bool, write_pack
-from raps_core.signals import DriveState, PackState, PowerFlow
+from raps_core.signals import PackState, PowerFlow
 from raps_service.powertrain import Driveline, EngineTerms, GeneratorTerms, Powertrain
 from raps_service.service_signals import PowertrainState, RapsCommand
 from raps_service.service_supervisor import Supervisor

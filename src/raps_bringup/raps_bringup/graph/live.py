@@ -24,7 +24,7 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, TypeVar
 
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery
@@ -136,18 +136,37 @@ def check_broker(url: str, timeout_s: float = 3.0) -> None:
 
 def main(args: RunOptions) -> int:
     """A live or fleet run; the exit status (see the module docstring)."""
-    from raps_bringup.graph.orchestrator import lease_domain
     if not args.live and (args.rate is not None
                                              or args.vda5050 or args.fleet_token_file):
         raise CommandError("--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too")
+    vehicles = checked_vehicles(args, vehicles_of)
+    cfg, result, out_dir = run_vehicles(args, vehicles, config_for, _headline)
+    status = _report(args, cfg, vehicles, result, out_dir)
+    return shutdown.leave(status, result.teardown_finished)
+
+
+V = TypeVar("V")
+
+
+def checked_vehicles(args: RunOptions, vehicles_of: Callable[[RunOptions], V]) -> V:
+    """The run's vehicles (``vehicles_of``), its fleet token and its broker checked before anything
+    starts; CommandError naming the culprit."""
     try:
         vehicles = vehicles_of(args)
         if args.live:
-            fleet_token.token_of(args.fleet_token_file)     # refused before anything starts
+            fleet_token.token_of(args.fleet_token_file)
         if args.vda5050:
             check_broker(args.vda5050)
     except ValueError as err:
         raise CommandError(str(err)) from None
+    return vehicles
+
+
+def run_vehicles(args: RunOptions, vehicles: V, config_for: Callable[[RunOptions, V, Path], GraphConfig],
+                 headline: Callable[[GraphConfig, V, int], str]) -> tuple[GraphConfig, Any, Path]:
+    """Lease a ROS domain, make the run folder, write the run's files and configuration (``config_for``),
+    say what runs (``headline``, with the domain) and run the graph: (configuration, result, run folder)."""
+    from raps_bringup.graph.orchestrator import lease_domain
     info = sys.stderr if args.json else sys.stdout
     with lease_domain(args) as lease:
         try:
@@ -155,25 +174,32 @@ def main(args: RunOptions) -> int:
             cfg = config_for(args, vehicles, out_dir)
         except (ValueError, OSError) as err:
             raise CommandError(str(err)) from None
-        what = (f"live at {cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM" if cfg.live
-                else "fleet run")
-        names = ", ".join(v.namespace or "/" for v in vehicles)
-        print(f"{len(vehicles)} vehicle(s) ({names}), step {cfg.step_s:g} s, node graph {what}, "
-              f"ROS domain {lease.domain_id}; bag {cfg.bag_dir}", file=info, flush=True)
+        print(headline(cfg, vehicles, lease.domain_id), file=info, flush=True)
         result = run_graph(cfg, lease=lease)
-    status = _report(args, cfg, vehicles, result, out_dir)
-    return shutdown.leave(status, result.teardown_finished)
+    return cfg, result, out_dir
+
+
+def stopped(cfg: GraphConfig, result: Any) -> int:
+    """Say why a run ended before its end (a live run always) and what it kept; its exit status."""
+    print(f"raps run: {result.message}", file=sys.stderr)
+    where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
+             if result.steps_committed > 0 else "no step was recorded (no bag kept)")
+    print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
+    return int(result.exit_code)
+
+
+def _headline(cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], domain_id: int) -> str:
+    what = f"live at {cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM" if cfg.live else "fleet run"
+    names = ", ".join(v.namespace or "/" for v in vehicles)
+    return (f"{len(vehicles)} vehicle(s) ({names}), step {cfg.step_s:g} s, node graph {what}, "
+            f"ROS domain {domain_id}; bag {cfg.bag_dir}")
 
 
 def _report(args: RunOptions, cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], result: Any,
             out_dir: Path) -> int:
     from raps_analysis import kpi
     if cfg.live or result.status not in ("finished", "max_steps"):
-        print(f"raps run: {result.message}", file=sys.stderr)
-        where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
-                 if result.steps_committed > 0 else "no step was recorded (no bag kept)")
-        print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
-        return result.exit_code
+        return stopped(cfg, result)
     completed = result.status == "finished"
     status = 0 if completed else EXIT_MISSION_INCOMPLETE
     all_kpis = {}

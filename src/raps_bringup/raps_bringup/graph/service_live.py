@@ -19,17 +19,15 @@ file that mixes them with the APLA100-E is refused: one run holds one kind of no
 """
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery, shutdown
-from raps_bringup.graph import fleet_token, graph_processes
+from raps_bringup.graph import fleet_token, graph_processes, live
 from raps_bringup.graph.graph_config import GraphConfig, SideNode
-from raps_bringup.graph.graph_run import run_graph
-from raps_bringup.run import overrides, run_checks
+from raps_bringup.run import fleet_file, overrides, run_checks
 from raps_bringup.run.options import RunOptions
 from raps_core import graph
 from raps_core.graph import NodeSpec
@@ -146,21 +144,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
         if args.namespace or args.vehicles != 1:
             raise ValueError("--fleet names the vehicles: leave out --namespace and --vehicles")
         path = Path(args.fleet)
-        document = read_yaml(path, "fleet file")
-        if not isinstance(document, dict) or set(document) != {"vehicles"} or not isinstance(document["vehicles"], list):
-            raise ValueError(f"fleet file {path}: one key, vehicles (a list of vehicles)")
-        for i, entry in enumerate(document["vehicles"]):
-            where = f"fleet file {path}: vehicles[{i}]"
-            name = entry.get("name") if isinstance(entry, dict) else None
-            if not isinstance(name, str) or not name.isidentifier():
-                raise ValueError(f"{where}: name = {name!r} must be letters, digits and '_' (it becomes the namespace)")
-            where = f"fleet file {path}: vehicle {name}"
-            unknown = sorted(str(k) for k in entry if k not in ENTRY_KEYS)
-            if unknown:
-                raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a service vehicle has "
-                                 f"{', '.join(ENTRY_KEYS)}")
-            if any(v.namespace == f"/{name}" for v in vehicles):
-                raise ValueError(f"{where}: the name is given twice")
+        for name, where, entry in fleet_file.entries(path, ENTRY_KEYS):
             own, own_drive = _split_set(entry.get("set"), where)
             soc = entry.get("start_soc")
             if soc is not None:
@@ -175,9 +159,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None
             vehicles.append(ServiceVehicle(f"/{name}", cfg, _check_drive({**cli_drive, **own_drive}, where), tasks))
-        steps = {v.config.step_s for v in vehicles}
-        if len(steps) > 1:
-            raise ValueError(f"fleet file {path}: the vehicles share one clock, but their sim.step_s differ")
+        fleet_file.check_one_clock(path, {v.namespace: v.config.step_s for v in vehicles}, "make sim.step_s agree")
     discovery.needs_profile(graph_processes.process_count(
         len(vehicles), len(graph.SERVICE_LIVE.nodes), None, len(vehicles)) + 1)
     return tuple(vehicles)
@@ -222,33 +204,17 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
 
 def main(args: RunOptions) -> int:
     """A live run of service vehicles; the exit status (128 + the signal that ends it)."""
-    from raps_bringup.graph.live import check_broker
-    from raps_bringup.graph.orchestrator import lease_domain
     if args.engine != "graph":
         raise CommandError("--live runs the node graph: leave out --engine inprocess")
     if not args.live:
         raise CommandError("--fleet of service vehicles runs live only: give --live (a service day of one "
                            "vehicle is raps run --vehicle service_van)")
-    try:
-        vehicles = vehicles_of(args)
-        if args.vda5050:
-            check_broker(args.vda5050)
-    except ValueError as err:
-        raise CommandError(str(err)) from None
-    info = sys.stderr if args.json else sys.stdout
-    with lease_domain(args) as lease:
-        try:
-            out_dir = run_checks.prepare_out_dir(Path(args.out)) if args.out else run_checks.default_out_dir()
-            cfg = config_for(args, vehicles, out_dir)
-        except (ValueError, OSError) as err:
-            raise CommandError(str(err)) from None
-        names = ", ".join(f"{v.namespace or '/'} ({v.config.name})" for v in vehicles)
-        print(f"{len(vehicles)} service vehicle(s) {names}, step {cfg.step_s:g} s, node graph live at "
-              f"{cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM, ROS domain {lease.domain_id}; "
-              f"bag {cfg.bag_dir}", file=info, flush=True)
-        result = run_graph(cfg, lease=lease)
-    print(f"raps run: {result.message}", file=sys.stderr)
-    where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
-             if result.steps_committed > 0 else "no step was recorded (no bag kept)")
-    print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
-    return shutdown.leave(result.exit_code, result.teardown_finished)
+    vehicles = live.checked_vehicles(args, vehicles_of)
+    cfg, result, _ = live.run_vehicles(args, vehicles, config_for, _headline)
+    return shutdown.leave(live.stopped(cfg, result), result.teardown_finished)
+
+
+def _headline(cfg: GraphConfig, vehicles: tuple[ServiceVehicle, ...], domain_id: int) -> str:
+    names = ", ".join(f"{v.namespace or '/'} ({v.config.name})" for v in vehicles)
+    return (f"{len(vehicles)} service vehicle(s) {names}, step {cfg.step_s:g} s, node graph live at "
+            f"{cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM, ROS domain {domain_id}; bag {cfg.bag_dir}")

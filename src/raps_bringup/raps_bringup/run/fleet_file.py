@@ -86,34 +86,52 @@ def _entry_overrides(entry: Mapping[str, Any], where: str) -> overrides.Override
     return out
 
 
-def load(path: str | Path, args: RunOptions) -> tuple[FleetVehicle, ...]:
-    """The vehicles of fleet file ``path`` with the command line ``args`` beneath; ValueError naming
-    the file, the vehicle and the culprit."""
-    from raps_fleet.task_list import tasks_from_list
-    path = Path(path)
+def entries(path: Path, keys: tuple[str, ...]) -> list[tuple[str, str, dict[str, Any]]]:
+    """The vehicle entries of fleet file ``path``, each as (name, where, entry): one key ``vehicles``
+    listing 1 to :data:`MAX_VEHICLES` mappings, each with a name that can be a namespace, given once, and
+    no key outside ``keys``. ``where`` names the file and the vehicle for the caller's messages. ValueError
+    naming the file, the vehicle and the culprit."""
     document = read_yaml(path, "fleet file")
     if not isinstance(document, dict) or set(document) != {"vehicles"}:
         raise ValueError(f"fleet file {path}: one key, vehicles (a list of vehicles)")
-    entries = document["vehicles"]
-    if not isinstance(entries, list) or not 1 <= len(entries) <= MAX_VEHICLES:
+    listed = document["vehicles"]
+    if not isinstance(listed, list) or not 1 <= len(listed) <= MAX_VEHICLES:
         raise ValueError(f"fleet file {path}: vehicles must list 1 to {MAX_VEHICLES} vehicles")
-    cli = overrides.of(args.set, args.initial_soc)
-    vehicles: list[FleetVehicle] = []
-    for i, entry in enumerate(entries):
+    out: list[tuple[str, str, dict[str, Any]]] = []
+    for i, entry in enumerate(listed):
         where = f"fleet file {path}: vehicles[{i}]"
         if not isinstance(entry, dict):
-            raise ValueError(f"{where}: a vehicle is a mapping with name, config, mission, ...")
+            raise ValueError(f"{where}: a vehicle is a mapping with {', '.join(keys[:3])}, ...")
         name = entry.get("name")
         if not isinstance(name, str) or not _NAME.match(name):
             raise ValueError(f"{where}: name = {name!r} must be letters, digits and '_', not starting "
                              "with a digit (it becomes the namespace)")
         where = f"fleet file {path}: vehicle {name}"
-        unknown = sorted(str(k) for k in entry if k not in VEHICLE_KEYS)
+        unknown = sorted(str(k) for k in entry if k not in keys)
         if unknown:
-            raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a vehicle has "
-                             f"{', '.join(VEHICLE_KEYS)}")
-        if any(v.namespace == f"/{name}" for v in vehicles):
+            raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a vehicle has {', '.join(keys)}")
+        if any(name == seen for seen, _, _ in out):
             raise ValueError(f"{where}: the name is given twice")
+        out.append((name, where, entry))
+    return out
+
+
+def check_one_clock(path: Path, steps_s: Mapping[str, float], remedy: str) -> None:
+    """ValueError unless the vehicles' steps (by namespace) agree: they share one clock."""
+    if len(set(steps_s.values())) > 1:
+        listed = ", ".join(f"{namespace} {step:g} s" for namespace, step in steps_s.items())
+        raise ValueError(f"fleet file {path}: the vehicles share one clock, but their steps differ ({listed}); "
+                         f"{remedy}")
+
+
+def load(path: str | Path, args: RunOptions) -> tuple[FleetVehicle, ...]:
+    """The vehicles of fleet file ``path`` with the command line ``args`` beneath; ValueError naming
+    the file, the vehicle and the culprit."""
+    from raps_fleet.task_list import tasks_from_list
+    path = Path(path)
+    cli = overrides.of(args.set, args.initial_soc)
+    vehicles: list[FleetVehicle] = []
+    for name, where, entry in entries(path, VEHICLE_KEYS):
         config = (_config_path(entry["config"], path.parent, where) if "config" in entry
                   else args.config)
         mission = entry.get("mission", args.mission)
@@ -130,9 +148,5 @@ def load(path: str | Path, args: RunOptions) -> tuple[FleetVehicle, ...]:
         except ValueError as err:
             raise ValueError(f"{where}: {err}") from None
         vehicles.append(FleetVehicle(f"/{name}", inputs, tasks))
-    steps = {v.inputs.step_s for v in vehicles}
-    if len(steps) > 1:
-        listed = ", ".join(f"{v.namespace} {v.inputs.step_s:g} s" for v in vehicles)
-        raise ValueError(f"fleet file {path}: the vehicles share one clock, but their steps differ ({listed}); "
-                         "give --step-s or make sim.step_s agree")
+    check_one_clock(path, {v.namespace: v.inputs.step_s for v in vehicles}, "give --step-s or make sim.step_s agree")
     return tuple(vehicles)
