@@ -88,19 +88,24 @@ class EnergyForecaster:
         m = self.model
         self.dynamics = VehicleDynamics(m.vehicle, m.track)
         self.traction = TractionDrive(m.drive)
-        self.pack = BatteryPack(m.battery)
         self.accel_mps2 = m.supervisor.accel_mps2
         self.decel_mps2 = m.supervisor.decel_mps2
         self.moving_load_w = m.loads.aux_power_w + m.loads.traction_equipment_power_w
         self.aux_power_w = m.loads.aux_power_w
-        # Stored energy from SOC 0 up to each grid SOC [J]: Q·∫OCV ds (trapezoid on a fine grid).
-        soc = np.linspace(0.0, 1.0, _SOC_GRID_POINTS)
-        ocv = np.array([self.pack.ocv_v(float(s)) for s in soc])
-        steps = 0.5 * (ocv[1:] + ocv[:-1]) * np.diff(soc) * m.battery.capacity_ah * SECONDS_PER_HOUR
-        self._soc_grid = soc
-        self._energy_grid = np.concatenate(([0.0], np.cumsum(steps)))
+        self.work_load_w = m.loads.aux_power_w
+        self._take_pack(m.battery)
 
     # -- the pack ------------------------------------------------------------------------------
+
+    def _take_pack(self, battery: BatteryParams) -> None:
+        """The pack's model, and its stored energy from SOC 0 up to each grid SOC [J]: Q·∫OCV ds (trapezoid
+        on a fine grid)."""
+        self.pack = BatteryPack(battery)
+        soc = np.linspace(0.0, 1.0, _SOC_GRID_POINTS)
+        ocv = np.array([self.pack.ocv_v(float(s)) for s in soc])
+        steps = 0.5 * (ocv[1:] + ocv[:-1]) * np.diff(soc) * battery.capacity_ah * SECONDS_PER_HOUR
+        self._soc_grid = soc
+        self._energy_grid = np.concatenate(([0.0], np.cumsum(steps)))
 
     @property
     def soc_floor(self) -> float:
@@ -141,6 +146,10 @@ class EnergyForecaster:
         distance = abs(to_m - from_m)
         if distance == 0.0:
             return Leg(duration_s=0.0, distance_m=0.0, energy_j=0.0)
+        return self._move(from_m, to_m, distance, speed_mps)
+
+    def _move(self, from_m: float, to_m: float, distance: float, speed_mps: float) -> Leg:
+        """:meth:`drive` over a distance > 0: the trapezoidal profile (see the module docstring)."""
         s = 1 if to_m > from_m else -1
         a, b = self.accel_mps2, self.decel_mps2
         v = min(speed_mps, math.sqrt(2.0 * distance * a * b / (a + b)))
@@ -168,9 +177,9 @@ class EnergyForecaster:
                    traction_energy_j=traction)
 
     def stand(self, duration_s: float, equipment_power_w: float = 0.0) -> Leg:
-        """Forecast of standing for ``duration_s`` with an equipment load on the bus."""
+        """Forecast of standing at work for ``duration_s`` with an equipment load on the bus."""
         return Leg(duration_s=duration_s, distance_m=0.0,
-                   energy_j=(self.aux_power_w + equipment_power_w) * duration_s)
+                   energy_j=(self.work_load_w + equipment_power_w) * duration_s)
 
     def charge_power_w(self, charger: Charger) -> float:
         """Net power into the pack at a charger [W] (+ charging): its DC power, less the loads standing.

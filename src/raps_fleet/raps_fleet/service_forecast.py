@@ -24,9 +24,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any, Mapping
 
-import numpy as np
-
-from raps_bms.battery_pack import SECONDS_PER_HOUR, BatteryPack, BatteryParams
+from raps_bms.battery_pack import BatteryParams
 from raps_bms.bms import BmsParams
 from raps_core.parameters import from_mapping
 from raps_service.service_config import POWERTRAIN_SECTIONS, SECTIONS as SERVICE_SECTIONS, powertrain_from_sections
@@ -36,8 +34,7 @@ from raps_service.traction_limit import AccelerationEnvelope
 from raps_service.vehicle_body import VehicleBody
 
 from raps_fleet import vda5050
-from raps_fleet.chargers import Charger
-from raps_fleet.forecast import _SOC_GRID_POINTS, EnergyForecaster, Leg
+from raps_fleet.forecast import EnergyForecaster, Leg
 from raps_fleet.tasks import TaskParams
 
 # The parameter sections of a service vehicle's node parameter file the forecast reads.
@@ -101,7 +98,7 @@ class ServiceVehicleModel:
         object.__setattr__(self, "bms", pack.bms)
         object.__setattr__(self, "pack_mass_kg", pack.mass_kg)
         object.__setattr__(self, "supervisor", FleetLimits(
-            soc_min=pack.soc_floor, soc_low=pack.soc_floor + self.rules.soc_low_above_floor,
+            soc_min=pack.soc_floor, soc_low=self.rules.thresholds(pack.soc_floor)[0],
             stop_speed_mps=d.stop_speed_mps, accel_mps2=d.accel_mps2, decel_mps2=d.decel_mps2))
 
     @classmethod
@@ -192,17 +189,12 @@ class ServiceForecaster(EnergyForecaster):
 
     def __init__(self, model: ServiceVehicleModel) -> None:   # noqa: D107 - no APLA100-E plant models here
         self.model = model                                     # type: ignore[assignment]
-        self.pack = BatteryPack(model.battery)
         self.accel_mps2 = model.live_drive.accel_mps2
         self.decel_mps2 = model.live_drive.decel_mps2
         self.moving_load_w = model.day.driving_aux_power_w
         self.aux_power_w = model.day.driving_aux_power_w       # stand-by, standing plugged in or parked
         self.work_load_w = model.day.work_site_aux_power_w
-        soc = np.linspace(0.0, 1.0, _SOC_GRID_POINTS)
-        ocv = np.array([self.pack.ocv_v(float(s)) for s in soc])
-        steps = 0.5 * (ocv[1:] + ocv[:-1]) * np.diff(soc) * model.battery.capacity_ah * SECONDS_PER_HOUR
-        self._soc_grid = soc
-        self._energy_grid = np.concatenate(([0.0], np.cumsum(steps)))
+        self._take_pack(model.battery)
         # The live vehicle's own acceleration envelope, so that a forecast drive takes the driven steps.
         self.accel_limit = None
         if model.powertrain_sections is not None:
@@ -216,22 +208,11 @@ class ServiceForecaster(EnergyForecaster):
         """The engine drives the wheels: nothing from the pack [W]."""
         return 0.0
 
-    def drive(self, from_m: float, to_m: float, speed_mps: float) -> Leg:
-        if not speed_mps > 0.0:
-            raise ValueError(f"speed_mps = {speed_mps!r} must be > 0")
-        distance = abs(to_m - from_m)
-        if distance == 0.0:
-            return Leg(duration_s=0.0, distance_m=0.0, energy_j=0.0)
+    def _move(self, from_m: float, to_m: float, distance: float, speed_mps: float) -> Leg:
+        """The live vehicle's profile (raps_service.route_drive), the driving auxiliaries all the while."""
         speeds = profile_mps(distance, speed_mps, self.model.live_drive, self.model.step_s, self.accel_limit)
         duration = (len(speeds) - 1) * self.model.step_s
         return Leg(duration_s=duration, distance_m=distance, energy_j=self.moving_load_w * duration)
-
-    def stand(self, duration_s: float, equipment_power_w: float = 0.0) -> Leg:
-        return Leg(duration_s=duration_s, distance_m=0.0, energy_j=(self.work_load_w + equipment_power_w) * duration_s)
-
-    def charge_power_w(self, charger: Charger) -> float:
-        limit = self.model.battery.nominal_current_a * self.model.battery.nominal_voltage_v
-        return min(charger.dc_power_w, limit + self.aux_power_w) - self.aux_power_w
 
     def reach_m(self, soc: float, speed_mps: float) -> float:
         """Distance the energy above the floor runs the driving auxiliaries for, at ``speed_mps`` [m]."""

@@ -69,11 +69,7 @@ class LiveSupervisor:
     def __init__(self, params: SupervisorParams, day: DayParams, *, soc_floor: float) -> None:
         self.params = params
         self.day = day
-        self.soc_low = soc_floor + params.soc_low_above_floor
-        self.soc_high = soc_floor + params.soc_high_above_floor
-        if not soc_floor <= self.soc_low <= self.soc_high <= params.soc_full:
-            raise ValueError(f"SOC thresholds {self.soc_low:g} (low) and {self.soc_high:g} (high) above the pack's "
-                             f"floor {soc_floor:g} must lie in [floor, soc_full = {params.soc_full:g}]")
+        self.soc_low, self.soc_high = params.thresholds(soc_floor)
 
     def initial_state(self) -> LiveSupervisorState:
         return LiveSupervisorState()

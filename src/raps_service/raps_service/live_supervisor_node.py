@@ -15,39 +15,25 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from raps_msgs.msg import MissionPhase, PackState, PowerFlow
-from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as RapsCommandMsg
 from raps_msgs.msg import WheelDemand as WheelDemandMsg
 
 from raps_core import signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK
-from raps_lockstep.node import signal_input, signal_output
+from raps_lockstep.node import signal_input
 from raps_lockstep.node_main import main_of
 from raps_service import components
 from raps_service.live_supervisor import LiveSupervisor
 from raps_service.live_vehicle_node import hold_task_command
-from raps_service.service_node import ServiceNode
-from raps_service.service_signals import PowertrainState, RapsCommand, WheelDemand
+from raps_service.service_node import ServiceNode, SupervisorMonitor, supervisor_inputs, supervisor_outputs
+from raps_service.service_signals import RapsCommand, WheelDemand
 
 
-class LiveSupervisorMonitor(diagnostics.Monitor):
-    """The command, the engine, the charger and unserved power (outputs: RapsCommand, PowerFlow, MissionPhase)."""
+class LiveSupervisorMonitor(SupervisorMonitor):
+    """The command (mode, task, step), the engine, the charger (SupervisorMonitor: unserved power, the latch)."""
 
-    ok_message = "OK"
-
-    def __init__(self, dt_s: float) -> None:
-        self.unserved = diagnostics.UnservedPower(dt_s)
-
-    def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
-        self.unserved.observe(inputs)
-
-    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
-               state: Any) -> None:
-        command, flow, phase = results
-        self.unserved.flag(status)
-        if command.charge_latched:
-            status.flag(OK, "engine charging at low SOC (latched until the high threshold)")
+    def describe(self, status: diagnostics.Status, command: RapsCommand, flow: signals.PowerFlow,
+                 phase: signals.MissionPhase) -> None:
         if flow.charger_power_w > 0.0:
             status.flag(OK, f"plugged in, charger {flow.charger_power_w:.0f} W")
         status.value("task_mode", phase.name)
@@ -55,8 +41,6 @@ class LiveSupervisorMonitor(diagnostics.Monitor):
         status.value("task_step", phase.index)
         status.fields(command, "engine_on", "regen_enabled", "charge_enabled")
         status.fields(flow, "aux_power_w", "equipment_power_w", "charger_power_w")
-        self.unserved.values(status, inputs)
-        self.unserved.reported()
 
 
 class LiveSupervisorNode(ServiceNode):
@@ -67,13 +51,8 @@ class LiveSupervisorNode(ServiceNode):
     def __init__(self, **node_kwargs: Any) -> None:
         super().__init__(
             "live_supervisor", sections=components.LIVE_SUPERVISOR_SECTIONS,
-            inputs=[signal_input("pack", "battery/pack", PackState, signals.PackState),
-                    signal_input("powertrain_state", "powertrain/state", PowertrainStateMsg, PowertrainState),
-                    signal_input("next_demand", "wheel/next", WheelDemandMsg, WheelDemand)],
-            outputs=[signal_output("raps/command", RapsCommandMsg, RapsCommand, pick=0),
-                     signal_output("power_flow", PowerFlow, signals.PowerFlow, pick=1),
-                     signal_output("mission/phase", MissionPhase, signals.MissionPhase, pick=2)],
-            **node_kwargs)
+            inputs=supervisor_inputs(signal_input("next_demand", "wheel/next", WheelDemandMsg, WheelDemand)),
+            outputs=supervisor_outputs(), **node_kwargs)
         hold_task_command(self)
 
     def make_component(self, params: Mapping[str, Any]) -> LiveSupervisor:

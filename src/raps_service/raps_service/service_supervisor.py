@@ -54,6 +54,15 @@ class SupervisorParams:
             raise ValueError(f"supervisor.soc_low_above_floor = {self.soc_low_above_floor!r} must be <= "
                              f"supervisor.soc_high_above_floor = {self.soc_high_above_floor!r}")
 
+    def thresholds(self, soc_floor: float) -> tuple[float, float]:
+        """The (low-level, high-level) SOC thresholds above the pack's SOC floor ``soc_floor``; ValueError
+        unless floor <= low <= high <= soc_full."""
+        low, high = soc_floor + self.soc_low_above_floor, soc_floor + self.soc_high_above_floor
+        if not soc_floor <= low <= high <= self.soc_full:
+            raise ValueError(f"SOC thresholds {low:g} (low) and {high:g} (high) above the pack's "
+                             f"floor {soc_floor:g} must lie in [floor, soc_full = {self.soc_full:g}]")
+        return low, high
+
 
 @dataclass
 class SupervisorState:
@@ -77,11 +86,7 @@ class Supervisor:
         self.day = day
         self.body = body
         self.baseline = baseline
-        self.soc_low = soc_floor + params.soc_low_above_floor
-        self.soc_high = soc_floor + params.soc_high_above_floor
-        if not soc_floor <= self.soc_low <= self.soc_high <= params.soc_full:
-            raise ValueError(f"SOC thresholds {self.soc_low:g} (low) and {self.soc_high:g} (high) above the pack's "
-                             f"floor {soc_floor:g} must lie in [floor, soc_full = {params.soc_full:g}]")
+        self.soc_low, self.soc_high = params.thresholds(soc_floor)
         # The cycle's facts of every interval, computed once (raps_service.cycle_arrays).
         from raps_service.cycle_arrays import supervisor_facts
         self._moving, self._braking, self._work_site, self._aux_w, self._speed_mps = supervisor_facts(body, day)

@@ -14,50 +14,30 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
-from raps_msgs.msg import MissionPhase, PackState, PowerFlow
-from raps_msgs.msg import PowertrainState as PowertrainStateMsg, RapsCommand as RapsCommandMsg
-
 from raps_core import signals
 from raps_lockstep import diagnostics
 from raps_lockstep.diagnostics import OK
-from raps_lockstep.node import signal_input, signal_output
 from raps_lockstep.node_main import main_of
 from raps_service import components
-from raps_service.service_node import ServiceNode
 from raps_service.day_phase import PhasedSupervisor
-from raps_service.service_signals import PowertrainState, RapsCommand
+from raps_service.service_node import ServiceNode, SupervisorMonitor, supervisor_inputs, supervisor_outputs
+from raps_service.service_signals import RapsCommand
 
 
-class ServiceSupervisorMonitor(diagnostics.Monitor):
-    """The day, the engine and unserved power (outputs: RapsCommand, PowerFlow, MissionPhase)."""
+class ServiceSupervisorMonitor(SupervisorMonitor):
+    """The day (phase, outcome), the engine (SupervisorMonitor: unserved power, the latch)."""
 
-    ok_message = "OK"
-
-    def __init__(self, dt_s: float) -> None:
-        self.dt_s = dt_s
-        self.unserved = diagnostics.UnservedPower(dt_s)
-
-    def observe(self, results: tuple, inputs: Mapping[str, Any] | None) -> None:
-        self.unserved.observe(inputs)
-
-    def report(self, status: diagnostics.Status, results: tuple, inputs: Mapping[str, Any] | None,
-               state: Any) -> None:
-        command, flow, phase = results
-        outcome = "completed" if phase.finished else "under way"
-        self.unserved.flag(status)
-        if command.charge_latched:
-            status.flag(OK, "engine charging at low SOC (latched until the high threshold)")
+    def describe(self, status: diagnostics.Status, command: RapsCommand, flow: signals.PowerFlow,
+                 phase: signals.MissionPhase) -> None:
         if phase.finished:
             status.flag(OK, "day completed")
         status.value("mission", phase.mission)
         status.value("phase", phase.name)
         status.value("phase_index", phase.index)
         status.value("phase_count", phase.count)
-        status.value("mission_outcome", outcome)
+        status.value("mission_outcome", "completed" if phase.finished else "under way")
         status.fields(command, "engine_on", "regen_enabled", "charge_enabled", "charge_latched", "soc_used")
         status.fields(flow, "aux_power_w")
-        self.unserved.values(status, inputs)
-        self.unserved.reported()
 
 
 class ServiceSupervisorNode(ServiceNode):
@@ -66,14 +46,8 @@ class ServiceSupervisorNode(ServiceNode):
     MONITOR = ServiceSupervisorMonitor
 
     def __init__(self, **node_kwargs: Any) -> None:
-        super().__init__(
-            "service_supervisor", sections=components.SUPERVISOR_SECTIONS,
-            inputs=[signal_input("pack", "battery/pack", PackState, signals.PackState),
-                    signal_input("powertrain_state", "powertrain/state", PowertrainStateMsg, PowertrainState)],
-            outputs=[signal_output("raps/command", RapsCommandMsg, RapsCommand, pick=0),
-                     signal_output("power_flow", PowerFlow, signals.PowerFlow, pick=1),
-                     signal_output("mission/phase", MissionPhase, signals.MissionPhase, pick=2)],
-            **node_kwargs)
+        super().__init__("service_supervisor", sections=components.SUPERVISOR_SECTIONS, inputs=supervisor_inputs(),
+                         outputs=supervisor_outputs(), **node_kwargs)
 
     def make_component(self, params: Mapping[str, Any]) -> PhasedSupervisor:
         return components.supervisor(params, self.dt_s)

@@ -80,7 +80,6 @@ def _vehicle_dir(out_dir: Path, namespace: str) -> Path:
 def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of a live or fleet run; writes each vehicle's parameter, mission and task files."""
     from raps_fleet.fleet_config import default_fleet_file
-    from raps_fleet.task_list import task_list_text
     live = bool(args.live)
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
@@ -100,17 +99,9 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
         per_vehicle[v.namespace] = {"energy_supervisor": supervisor,
                                     "vehicle_dynamics": {"track.gradient_permille": gradient}}
         if live:
-            parameters: dict[str, Any] = {"vda5050.serial_number": graph_processes.log_name(v.namespace)}
-            if v.tasks:
-                task_file = (directory / "tasks.yaml").resolve()
-                task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
-                parameters["task_list"] = str(task_file)
-            if args.vda5050:
-                parameters["vda5050.broker_url"] = args.vda5050
-                if composed_containers(args.composed):
-                    parameters["vda5050.poll_period_s"] = LARGE_FLEET_POLL_S
-            sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), *token_params),
-                                  parameters))
+            sides.append(task_server(args, v.namespace, directory, v.tasks,
+                                     (params_file, default_fleet_file(), *token_params),
+                                     {"vda5050.serial_number": graph_processes.log_name(v.namespace)}))
     step_s = vehicles[0].inputs.step_s
     max_steps = None if live else max(default_max_steps(v.inputs.mission, step_s) for v in vehicles)
     realtime = live or bool(args.realtime)
@@ -122,6 +113,23 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
         domain_id=args.domain_id, composed=args.composed,
         live=live, rate=float(args.rate or 1.0), vehicle_params_files=files,
         vehicle_overrides=per_vehicle, side_nodes=tuple(sides), bag_compression=args.bag_compression)
+
+
+def task_server(args: RunOptions, namespace: str, directory: Path, tasks: tuple[Any, ...],
+                parameter_files: tuple[Path, ...], parameters: dict[str, Any]) -> SideNode:
+    """Vehicle ``namespace``'s task server: ``parameter_files`` (the run's fleet token file last) and
+    ``parameters``, with its task list (written to ``directory``) and the broker of ``--vda5050``."""
+    from raps_fleet.task_list import task_list_text
+    parameters = dict(parameters)
+    if tasks:
+        task_file = (directory / "tasks.yaml").resolve()
+        task_file.write_text(task_list_text(tasks), encoding="utf-8")
+        parameters["task_list"] = str(task_file)
+    if args.vda5050:
+        parameters["vda5050.broker_url"] = args.vda5050
+        if composed_containers(args.composed):
+            parameters["vda5050.poll_period_s"] = LARGE_FLEET_POLL_S
+    return SideNode(TASK_SERVER, namespace, parameter_files, parameters)
 
 
 def check_broker(url: str, timeout_s: float = 3.0) -> None:

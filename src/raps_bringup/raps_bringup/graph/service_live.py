@@ -26,15 +26,13 @@ from typing import Any, Mapping
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery, shutdown
 from raps_bringup.graph import fleet_token, graph_processes, live
-from raps_bringup.graph.graph_config import GraphConfig, SideNode
+from raps_bringup.graph.graph_config import GraphConfig
 from raps_bringup.run import fleet_file, overrides, run_checks
 from raps_bringup.run.options import RunOptions
 from raps_core import graph
-from raps_core.graph import NodeSpec
 from raps_core.parameters import load_parameter_file
 from raps_core.yaml_reader import read_yaml
 
-TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
 LIVE_DRIVE = "live_drive"
 ENTRY_KEYS = ("name", "config", "start_soc", "start_chainage_m", "set", "tasks")
 
@@ -168,7 +166,6 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
 def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of the run; writes each vehicle's node parameter file and task list."""
     from raps_fleet.fleet_config import default_fleet_file, service_fleet_file
-    from raps_fleet.task_list import task_list_text
     from raps_service import node_parameters
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
@@ -181,17 +178,11 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
         files[v.namespace] = params_file
         model = v.config.name if v.config.name in graph.GRAPHS else "service_van"
         per_vehicle[v.namespace] = {"live_vehicle": {"robot_model": model, **v.live_drive}}
-        parameters: dict[str, Any] = {
-            "vehicle_kind": model, **v.live_drive,
-            "vda5050.serial_number": graph_processes.log_name(v.namespace) if v.namespace else model}
-        if v.tasks:
-            task_file = (directory / "tasks.yaml").resolve()
-            task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
-            parameters["task_list"] = str(task_file)
-        if args.vda5050:
-            parameters["vda5050.broker_url"] = args.vda5050
-        sides.append(SideNode(TASK_SERVER, v.namespace,
-                              (params_file, default_fleet_file(), service_fleet_file(), *token_params), parameters))
+        sides.append(live.task_server(
+            args, v.namespace, directory, v.tasks,
+            (params_file, default_fleet_file(), service_fleet_file(), *token_params),
+            {"vehicle_kind": model, **v.live_drive,
+             "vda5050.serial_number": graph_processes.log_name(v.namespace) if v.namespace else model}))
     first = vehicles[0]
     return GraphConfig(
         params_file=files[first.namespace], step_s=float(first.config.step_s),
