@@ -24,7 +24,7 @@ import dataclasses
 import json
 import sys
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, TypeVar
 
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery
@@ -80,7 +80,6 @@ def _vehicle_dir(out_dir: Path, namespace: str) -> Path:
 def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of a live or fleet run; writes each vehicle's parameter, mission and task files."""
     from raps_fleet.fleet_config import default_fleet_file
-    from raps_fleet.task_list import task_list_text
     live = bool(args.live)
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
@@ -100,17 +99,9 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
         per_vehicle[v.namespace] = {"energy_supervisor": supervisor,
                                     "vehicle_dynamics": {"track.gradient_permille": gradient}}
         if live:
-            parameters: dict[str, Any] = {"vda5050.serial_number": graph_processes.log_name(v.namespace)}
-            if v.tasks:
-                task_file = (directory / "tasks.yaml").resolve()
-                task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
-                parameters["task_list"] = str(task_file)
-            if args.vda5050:
-                parameters["vda5050.broker_url"] = args.vda5050
-                if composed_containers(args.composed):
-                    parameters["vda5050.poll_period_s"] = LARGE_FLEET_POLL_S
-            sides.append(SideNode(TASK_SERVER, v.namespace, (params_file, default_fleet_file(), *token_params),
-                                  parameters))
+            sides.append(task_server(args, v.namespace, directory, v.tasks,
+                                     (params_file, default_fleet_file(), *token_params),
+                                     {"vda5050.serial_number": graph_processes.log_name(v.namespace)}))
     step_s = vehicles[0].inputs.step_s
     max_steps = None if live else max(default_max_steps(v.inputs.mission, step_s) for v in vehicles)
     realtime = live or bool(args.realtime)
@@ -122,6 +113,23 @@ def config_for(args: RunOptions, vehicles: tuple[FleetVehicle, ...], out_dir: Pa
         domain_id=args.domain_id, composed=args.composed,
         live=live, rate=float(args.rate or 1.0), vehicle_params_files=files,
         vehicle_overrides=per_vehicle, side_nodes=tuple(sides), bag_compression=args.bag_compression)
+
+
+def task_server(args: RunOptions, namespace: str, directory: Path, tasks: tuple[Any, ...],
+                parameter_files: tuple[Path, ...], parameters: dict[str, Any]) -> SideNode:
+    """Vehicle ``namespace``'s task server: ``parameter_files`` (the run's fleet token file last) and
+    ``parameters``, with its task list (written to ``directory``) and the broker of ``--vda5050``."""
+    from raps_fleet.task_list import task_list_text
+    parameters = dict(parameters)
+    if tasks:
+        task_file = (directory / "tasks.yaml").resolve()
+        task_file.write_text(task_list_text(tasks), encoding="utf-8")
+        parameters["task_list"] = str(task_file)
+    if args.vda5050:
+        parameters["vda5050.broker_url"] = args.vda5050
+        if composed_containers(args.composed):
+            parameters["vda5050.poll_period_s"] = LARGE_FLEET_POLL_S
+    return SideNode(TASK_SERVER, namespace, parameter_files, parameters)
 
 
 def check_broker(url: str, timeout_s: float = 3.0) -> None:
@@ -136,18 +144,37 @@ def check_broker(url: str, timeout_s: float = 3.0) -> None:
 
 def main(args: RunOptions) -> int:
     """A live or fleet run; the exit status (see the module docstring)."""
-    from raps_bringup.graph.orchestrator import lease_domain
     if not args.live and (args.rate is not None
                                              or args.vda5050 or args.fleet_token_file):
         raise CommandError("--rate, --vda5050 and --fleet-token-file belong to a live run: give --live too")
+    vehicles = checked_vehicles(args, vehicles_of)
+    cfg, result, out_dir = run_vehicles(args, vehicles, config_for, _headline)
+    status = _report(args, cfg, vehicles, result, out_dir)
+    return shutdown.leave(status, result.teardown_finished)
+
+
+V = TypeVar("V")
+
+
+def checked_vehicles(args: RunOptions, vehicles_of: Callable[[RunOptions], V]) -> V:
+    """The run's vehicles (``vehicles_of``), its fleet token and its broker checked before anything
+    starts; CommandError naming the culprit."""
     try:
         vehicles = vehicles_of(args)
         if args.live:
-            fleet_token.token_of(args.fleet_token_file)     # refused before anything starts
+            fleet_token.token_of(args.fleet_token_file)
         if args.vda5050:
             check_broker(args.vda5050)
     except ValueError as err:
         raise CommandError(str(err)) from None
+    return vehicles
+
+
+def run_vehicles(args: RunOptions, vehicles: V, config_for: Callable[[RunOptions, V, Path], GraphConfig],
+                 headline: Callable[[GraphConfig, V, int], str]) -> tuple[GraphConfig, Any, Path]:
+    """Lease a ROS domain, make the run folder, write the run's files and configuration (``config_for``),
+    say what runs (``headline``, with the domain) and run the graph: (configuration, result, run folder)."""
+    from raps_bringup.graph.orchestrator import lease_domain
     info = sys.stderr if args.json else sys.stdout
     with lease_domain(args) as lease:
         try:
@@ -155,25 +182,32 @@ def main(args: RunOptions) -> int:
             cfg = config_for(args, vehicles, out_dir)
         except (ValueError, OSError) as err:
             raise CommandError(str(err)) from None
-        what = (f"live at {cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM" if cfg.live
-                else "fleet run")
-        names = ", ".join(v.namespace or "/" for v in vehicles)
-        print(f"{len(vehicles)} vehicle(s) ({names}), step {cfg.step_s:g} s, node graph {what}, "
-              f"ROS domain {lease.domain_id}; bag {cfg.bag_dir}", file=info, flush=True)
+        print(headline(cfg, vehicles, lease.domain_id), file=info, flush=True)
         result = run_graph(cfg, lease=lease)
-    status = _report(args, cfg, vehicles, result, out_dir)
-    return shutdown.leave(status, result.teardown_finished)
+    return cfg, result, out_dir
+
+
+def stopped(cfg: GraphConfig, result: Any) -> int:
+    """Say why a run ended before its end (a live run always) and what it kept; its exit status."""
+    print(f"raps run: {result.message}", file=sys.stderr)
+    where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
+             if result.steps_committed > 0 else "no step was recorded (no bag kept)")
+    print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
+    return int(result.exit_code)
+
+
+def _headline(cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], domain_id: int) -> str:
+    what = f"live at {cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM" if cfg.live else "fleet run"
+    names = ", ".join(v.namespace or "/" for v in vehicles)
+    return (f"{len(vehicles)} vehicle(s) ({names}), step {cfg.step_s:g} s, node graph {what}, "
+            f"ROS domain {domain_id}; bag {cfg.bag_dir}")
 
 
 def _report(args: RunOptions, cfg: GraphConfig, vehicles: tuple[FleetVehicle, ...], result: Any,
             out_dir: Path) -> int:
     from raps_analysis import kpi
     if cfg.live or result.status not in ("finished", "max_steps"):
-        print(f"raps run: {result.message}", file=sys.stderr)
-        where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
-                 if result.steps_committed > 0 else "no step was recorded (no bag kept)")
-        print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
-        return result.exit_code
+        return stopped(cfg, result)
     completed = result.status == "finished"
     status = 0 if completed else EXIT_MISSION_INCOMPLETE
     all_kpis = {}

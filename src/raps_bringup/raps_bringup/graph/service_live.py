@@ -19,24 +19,20 @@ file that mixes them with the APLA100-E is refused: one run holds one kind of no
 """
 from __future__ import annotations
 
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 from raps_bringup import CommandError
 from raps_bringup.dds import discovery, shutdown
-from raps_bringup.graph import fleet_token, graph_processes
-from raps_bringup.graph.graph_config import GraphConfig, SideNode
-from raps_bringup.graph.graph_run import run_graph
-from raps_bringup.run import overrides, run_checks
+from raps_bringup.graph import fleet_token, graph_processes, live
+from raps_bringup.graph.graph_config import GraphConfig
+from raps_bringup.run import fleet_file, overrides, run_checks
 from raps_bringup.run.options import RunOptions
 from raps_core import graph
-from raps_core.graph import NodeSpec
 from raps_core.parameters import load_parameter_file
 from raps_core.yaml_reader import read_yaml
 
-TASK_SERVER = NodeSpec("task_server", "raps_fleet", "task_server_node", "raps_fleet.task_server_node")
 LIVE_DRIVE = "live_drive"
 ENTRY_KEYS = ("name", "config", "start_soc", "start_chainage_m", "set", "tasks")
 
@@ -146,21 +142,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
         if args.namespace or args.vehicles != 1:
             raise ValueError("--fleet names the vehicles: leave out --namespace and --vehicles")
         path = Path(args.fleet)
-        document = read_yaml(path, "fleet file")
-        if not isinstance(document, dict) or set(document) != {"vehicles"} or not isinstance(document["vehicles"], list):
-            raise ValueError(f"fleet file {path}: one key, vehicles (a list of vehicles)")
-        for i, entry in enumerate(document["vehicles"]):
-            where = f"fleet file {path}: vehicles[{i}]"
-            name = entry.get("name") if isinstance(entry, dict) else None
-            if not isinstance(name, str) or not name.isidentifier():
-                raise ValueError(f"{where}: name = {name!r} must be letters, digits and '_' (it becomes the namespace)")
-            where = f"fleet file {path}: vehicle {name}"
-            unknown = sorted(str(k) for k in entry if k not in ENTRY_KEYS)
-            if unknown:
-                raise ValueError(f"{where}: unknown key(s) {', '.join(unknown)}; a service vehicle has "
-                                 f"{', '.join(ENTRY_KEYS)}")
-            if any(v.namespace == f"/{name}" for v in vehicles):
-                raise ValueError(f"{where}: the name is given twice")
+        for name, where, entry in fleet_file.entries(path, ENTRY_KEYS):
             own, own_drive = _split_set(entry.get("set"), where)
             soc = entry.get("start_soc")
             if soc is not None:
@@ -175,9 +157,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None
             vehicles.append(ServiceVehicle(f"/{name}", cfg, _check_drive({**cli_drive, **own_drive}, where), tasks))
-        steps = {v.config.step_s for v in vehicles}
-        if len(steps) > 1:
-            raise ValueError(f"fleet file {path}: the vehicles share one clock, but their sim.step_s differ")
+        fleet_file.check_one_clock(path, {v.namespace: v.config.step_s for v in vehicles}, "make sim.step_s agree")
     discovery.needs_profile(graph_processes.process_count(
         len(vehicles), len(graph.SERVICE_LIVE.nodes), None, len(vehicles)) + 1)
     return tuple(vehicles)
@@ -186,7 +166,6 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
 def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: Path) -> GraphConfig:
     """The GraphConfig of the run; writes each vehicle's node parameter file and task list."""
     from raps_fleet.fleet_config import default_fleet_file, service_fleet_file
-    from raps_fleet.task_list import task_list_text
     from raps_service import node_parameters
     files: dict[str, Path] = {}
     per_vehicle: dict[str, dict[str, dict[str, Any]]] = {}
@@ -199,17 +178,11 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
         files[v.namespace] = params_file
         model = v.config.name if v.config.name in graph.GRAPHS else "service_van"
         per_vehicle[v.namespace] = {"live_vehicle": {"robot_model": model, **v.live_drive}}
-        parameters: dict[str, Any] = {
-            "vehicle_kind": model, **v.live_drive,
-            "vda5050.serial_number": graph_processes.log_name(v.namespace) if v.namespace else model}
-        if v.tasks:
-            task_file = (directory / "tasks.yaml").resolve()
-            task_file.write_text(task_list_text(v.tasks), encoding="utf-8")
-            parameters["task_list"] = str(task_file)
-        if args.vda5050:
-            parameters["vda5050.broker_url"] = args.vda5050
-        sides.append(SideNode(TASK_SERVER, v.namespace,
-                              (params_file, default_fleet_file(), service_fleet_file(), *token_params), parameters))
+        sides.append(live.task_server(
+            args, v.namespace, directory, v.tasks,
+            (params_file, default_fleet_file(), service_fleet_file(), *token_params),
+            {"vehicle_kind": model, **v.live_drive,
+             "vda5050.serial_number": graph_processes.log_name(v.namespace) if v.namespace else model}))
     first = vehicles[0]
     return GraphConfig(
         params_file=files[first.namespace], step_s=float(first.config.step_s),
@@ -222,33 +195,17 @@ def config_for(args: RunOptions, vehicles: tuple[ServiceVehicle, ...], out_dir: 
 
 def main(args: RunOptions) -> int:
     """A live run of service vehicles; the exit status (128 + the signal that ends it)."""
-    from raps_bringup.graph.live import check_broker
-    from raps_bringup.graph.orchestrator import lease_domain
     if args.engine != "graph":
         raise CommandError("--live runs the node graph: leave out --engine inprocess")
     if not args.live:
         raise CommandError("--fleet of service vehicles runs live only: give --live (a service day of one "
                            "vehicle is raps run --vehicle service_van)")
-    try:
-        vehicles = vehicles_of(args)
-        if args.vda5050:
-            check_broker(args.vda5050)
-    except ValueError as err:
-        raise CommandError(str(err)) from None
-    info = sys.stderr if args.json else sys.stdout
-    with lease_domain(args) as lease:
-        try:
-            out_dir = run_checks.prepare_out_dir(Path(args.out)) if args.out else run_checks.default_out_dir()
-            cfg = config_for(args, vehicles, out_dir)
-        except (ValueError, OSError) as err:
-            raise CommandError(str(err)) from None
-        names = ", ".join(f"{v.namespace or '/'} ({v.config.name})" for v in vehicles)
-        print(f"{len(vehicles)} service vehicle(s) {names}, step {cfg.step_s:g} s, node graph live at "
-              f"{cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM, ROS domain {lease.domain_id}; "
-              f"bag {cfg.bag_dir}", file=info, flush=True)
-        result = run_graph(cfg, lease=lease)
-    print(f"raps run: {result.message}", file=sys.stderr)
-    where = (f"bag with {result.steps_committed} complete step(s) closed at {cfg.bag_dir}"
-             if result.steps_committed > 0 else "no step was recorded (no bag kept)")
-    print(f"raps run: {where}; node logs in {cfg.log_dir}", file=sys.stderr)
-    return shutdown.leave(result.exit_code, result.teardown_finished)
+    vehicles = live.checked_vehicles(args, vehicles_of)
+    cfg, result, _ = live.run_vehicles(args, vehicles, config_for, _headline)
+    return shutdown.leave(live.stopped(cfg, result), result.teardown_finished)
+
+
+def _headline(cfg: GraphConfig, vehicles: tuple[ServiceVehicle, ...], domain_id: int) -> str:
+    names = ", ".join(f"{v.namespace or '/'} ({v.config.name})" for v in vehicles)
+    return (f"{len(vehicles)} service vehicle(s) {names}, step {cfg.step_s:g} s, node graph live at "
+            f"{cfg.rate:g} x real time until Ctrl-C (SIGINT) or SIGTERM, ROS domain {domain_id}; bag {cfg.bag_dir}")
