@@ -66,9 +66,11 @@ class BmsParams:
     limit_horizon_s: float = param(1.0, lo=0.0, lo_open=True,
                                    doc="horizon of the first published limits, before any step [s]")
     seed: int = param(2026, lo=0, doc="seed of the sensor-noise generator [-]")
-    current_noise_std_a: float = param(0.5, lo=0.0, doc="current sensor noise std [A]")
+    # The noise and EKF prior bounds (assumption): far beyond any pack sensor or cell tolerance, a value
+    # past them is a typo; the estimator's arithmetic stays finite inside them.
+    current_noise_std_a: float = param(0.5, lo=0.0, hi=1000.0, doc="current sensor noise std [A]")
     current_bias_a: float = param(1.0, doc="current sensor offset [A], + reads more discharge")
-    voltage_noise_std_v: float = param(0.5, lo=0.0, doc="voltage sensor noise std [V]")
+    voltage_noise_std_v: float = param(0.5, lo=0.0, hi=100.0, doc="voltage sensor noise std [V]")
     estimator_period_s: float = param(1.0, lo=0.0, hi=60.0,
                                       doc="period of the estimator's voltage corrections [s]; 0: every step")
     rest_samples: int = param(100, lo=1, hi=100000,
@@ -77,18 +79,19 @@ class BmsParams:
                                      doc="error added on purpose to the wake-up estimate [-] (convergence tests)")
     ekf_initial_soc_std: float = param(0.0, lo=0.0, hi=1.0,
                                        doc="allowance added to the wake-up estimate's std [-]")
-    ekf_initial_bias_std_a: float = param(3.0, lo=0.0, lo_open=True, doc="EKF initial bias std [A]")
-    ekf_bias_walk_std_a_per_sqrt_s: float = param(1e-3, lo=0.0, doc="EKF bias random walk [A/sqrt(s)]")
-    ekf_initial_ocv_offset_std_v: float = param(0.5, lo=0.0, doc="EKF initial OCV offset std [V]")
-    ekf_ocv_offset_walk_std_v_per_sqrt_s: float = param(1e-3, lo=0.0,
+    ekf_initial_bias_std_a: float = param(3.0, lo=0.0, lo_open=True, hi=1000.0, doc="EKF initial bias std [A]")
+    ekf_bias_walk_std_a_per_sqrt_s: float = param(1e-3, lo=0.0, hi=10.0, doc="EKF bias random walk [A/sqrt(s)]")
+    ekf_initial_ocv_offset_std_v: float = param(0.5, lo=0.0, hi=100.0, doc="EKF initial OCV offset std [V]")
+    ekf_ocv_offset_walk_std_v_per_sqrt_s: float = param(1e-3, lo=0.0, hi=1.0,
                                                         doc="EKF OCV offset random walk [V/sqrt(s)]")
-    ekf_initial_resistance_std_ohm: float = param(0.03, lo=0.0, doc="EKF initial resistance error std [ohm]")
-    ekf_resistance_walk_std_ohm_per_sqrt_s: float = param(1e-5, lo=0.0,
+    ekf_initial_resistance_std_ohm: float = param(0.03, lo=0.0, hi=10.0, doc="EKF initial resistance error std [ohm]")
+    ekf_resistance_walk_std_ohm_per_sqrt_s: float = param(1e-5, lo=0.0, hi=1.0,
                                                           doc="EKF resistance error random walk [ohm/sqrt(s)]")
-    ekf_initial_polarisation_std: float = param(0.1, lo=0.0, doc="EKF initial relative polarisation error std [-]")
-    ekf_polarisation_walk_std_per_sqrt_s: float = param(1e-4, lo=0.0,
+    ekf_initial_polarisation_std: float = param(0.1, lo=0.0, hi=10.0,
+                                                doc="EKF initial relative polarisation error std [-]")
+    ekf_polarisation_walk_std_per_sqrt_s: float = param(1e-4, lo=0.0, hi=1.0,
                                                         doc="EKF polarisation error random walk [1/sqrt(s)]")
-    ekf_voltage_model_std_v: float = param(0.2, lo=0.0, doc="EKF residual voltage model error std [V]")
+    ekf_voltage_model_std_v: float = param(0.2, lo=0.0, hi=100.0, doc="EKF residual voltage model error std [V]")
     contactor_open_time_s: float = param(-1.0, lo=-1.0,
                                          doc="time at which the pack contactor opens [s]; negative: never")
     soc_correction_rate_per_min: float = param(

@@ -164,6 +164,7 @@ def update(mixture: SocMixture, covariance: tuple[float, ...], counted_soc: floa
     top = -math.inf
     total = 0.0
     a0 = a1 = a2 = a3 = a4 = a5 = a6 = a7 = a8 = a9 = a10 = a11 = a12 = a13 = a14 = 0.0
+    r_floor = max(r_meas, 1e-12)
     resistance = 0.0
     if params is not None:
         resistance = params.internal_resistance_ohm
@@ -194,6 +195,8 @@ def update(mixture: SocMixture, covariance: tuple[float, ...], counted_soc: floa
         u3 = c3 * j0 + c7 * j1 + c10 + c12 * j3 + c13 * j4
         u4 = c4 * j0 + c8 * j1 + c11 + c13 * j3 + c14 * j4
         s_var = r_meas + j0 * u0 + j1 * u1 + u2 + j3 * u3 + j4 * u4
+        if not s_var >= r_floor:       # at least R for a covariance; rounding of a wide prior aside
+            s_var = r_floor
         innovation = voltage_measured_v - mu
         g = innovation / s_var
         log_weights[k] = mixture.log_weights[k] - 0.5 * math.log(s_var) - 0.5 * innovation * g

@@ -172,7 +172,7 @@ def test_random_power_sequences_keep_soc_and_efficiency(model, soc, dt_s, powers
 @pytest.mark.parametrize("changes, match", [
     ({"soc_min": 1.2}, r"bms.soc_min = 1.2 is outside the allowed range \[0, 1\]"),
     ({"soc_min": 0.5, "soc_max": 0.4}, r"bms.soc_min = 0.5 must be < bms.soc_max = 0.4"),
-    ({"voltage_noise_std_v": -1.0}, r"bms.voltage_noise_std_v = -1.0 is outside the allowed range \[0, inf\]"),
+    ({"voltage_noise_std_v": -1.0}, r"bms.voltage_noise_std_v = -1.0 is outside the allowed range \[0, 100\]"),
     ({"charge_voltage_limit_v": 0.0}, r"bms.charge_voltage_limit_v = 0.0 is outside the allowed range"),
 ])
 def test_bad_bms_params(changes, match):

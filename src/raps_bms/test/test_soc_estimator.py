@@ -225,3 +225,14 @@ def test_analytic_soc_slope_at_full_charge_is_the_left_derivative():
     probe = 1e-8
     left = (est._voltage(1.0, 1.0, 40.0, 30.0, 0.5) - est._voltage(1.0 - probe, 1.0, 40.0, 30.0, 0.5)) / probe
     assert h_s == pytest.approx(left, rel=1e-5)
+
+
+@pytest.mark.parametrize("changes", [{"ekf_initial_bias_std_a": 1000.0},
+                                     {"voltage_noise_std_v": 0.0, "ekf_voltage_model_std_v": 0.0},
+                                     {"ekf_initial_ocv_offset_std_v": 100.0, "ekf_initial_resistance_std_ohm": 10.0}])
+def test_the_estimate_stays_finite_at_the_edges_of_the_allowed_ranges(changes):
+    """Near a full pack (the mixture along SOC) with the widest priors or noiseless readings the
+    ranges allow: a finite estimate and σ (the fuzzer met a math domain error at a bias σ of 4.5e11 A)."""
+    bms = Bms(BatteryParams(initial_soc=0.97), BmsParams(**changes))
+    errors, stds, _, _ = shift(bms, 300)
+    assert np.all(np.isfinite(errors)) and np.all(np.isfinite(stds)) and np.all(stds >= 0.0)
