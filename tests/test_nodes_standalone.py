@@ -34,7 +34,9 @@ def test_traction_drive_alone_steps_on_hand_published_inputs():
     from rclpy.node import Node
     from rosgraph_msgs.msg import Clock
 
-    from raps_lockstep.qos import CLOCK_QOS, STEP_QOS
+    from diagnostic_msgs.msg import DiagnosticArray
+
+    from raps_lockstep.qos import CLOCK_QOS, LINKS_QOS, LINKS_TOPIC, STEP_QOS
     from raps_core import msg_objects
 
     env = gt.environment(40)
@@ -49,6 +51,11 @@ def test_traction_drive_alone_steps_on_hand_published_inputs():
             node.create_subscription(DriveState, "drive/state",
                                      lambda m: got.setdefault(msg_objects.stamp_ns(m.header), m),
                                      STEP_QOS)
+            # The node's own start-gate report says when its subscriptions have matched these publishers
+            # (matching is per side: ours seeing its subscriptions does not mean it sees ours).
+            matched = {}
+            node.create_subscription(DiagnosticArray, LINKS_TOPIC, lambda m: matched.update(
+                {kv.key: int(kv.value) for st in m.status for kv in st.values}), LINKS_QOS)
             clock = node.create_publisher(Clock, "/clock", CLOCK_QOS)
             cmd = node.create_publisher(DriveCommand, "drive/command", STEP_QOS)
             odom = node.create_publisher(Odometry, "odom", STEP_QOS)
@@ -60,7 +67,10 @@ def test_traction_drive_alone_steps_on_hand_published_inputs():
             deadline = time.monotonic() + 90.0
             # The node subscribes VOLATILE (so that a default-QoS publisher matches too): what is
             # published before the match is not delivered, as with any volatile subscription.
-            while not all(p.get_subscription_count() for p in (clock, cmd, odom, pack)) \
+            def inputs_matched() -> bool:
+                theirs = [v for k, v in matched.items() if k.startswith("subscription ")]
+                return len(theirs) >= 3 and all(theirs)
+            while not (all(p.get_subscription_count() for p in (clock, cmd, odom, pack)) and inputs_matched()) \
                     and time.monotonic() < deadline and process.poll() is None:
                 executor.spin_once(timeout_sec=0.1)
             tick = Clock()
