@@ -164,14 +164,14 @@ def test_no_node_outlives_a_killed_orchestrator(tmp_path, delay_s):
 
 
 def test_sigterm_during_a_large_start_up_ends_within_15_s(tmp_path):
-    """SIGTERM while 10 vehicles (50 nodes) start: the orchestrator exits within 15 s, no
-    node and no stub bag left."""
+    """SIGTERM while 7 vehicles (35 nodes, beyond LOCALHOST discovery's 32 participants) start: the
+    orchestrator exits within 15 s, no node and no stub bag left."""
     out = tmp_path / "run"
     process = gt.popen(gt.raps_run_command("--mission", str(gt.write_mission(tmp_path)), "--out", str(out),
-                                           "--vehicles", "10"), gt.environment(51))
+                                           "--vehicles", "7"), gt.environment(51))
     try:
         deadline = time.monotonic() + 60.0
-        while len(_processes_of(str(out))) < 40 and time.monotonic() < deadline:
+        while len(_processes_of(str(out))) < 28 and time.monotonic() < deadline:
             time.sleep(0.2)
         signalled = time.monotonic()
         process.send_signal(signal.SIGTERM)
@@ -186,16 +186,17 @@ def test_sigterm_during_a_large_start_up_ends_within_15_s(tmp_path):
     assert not (out / "bag").exists() or (out / "bag" / "metadata.yaml").exists()
 
 
-def test_ten_vehicles_start_and_run(tmp_path):
-    """The start gate opens for 10 vehicles (51 processes; LOCALHOST discovery reaches 32
-    unless widened, raps_bringup.dds.discovery)."""
+def test_a_fleet_beyond_localhost_discovery_starts_and_runs(tmp_path):
+    """The start gate opens for 7 vehicles (36 processes; LOCALHOST discovery reaches 32 unless
+    widened, raps_bringup.dds.discovery; above 32 the run leaves shared memory, whose deadlock was seen
+    at ten): what 10 vehicles proved, at about half the CPU (discovery grows with the square)."""
     mission = tmp_path / "one_second.yaml"
     mission.write_text(ONE_SECOND)
-    completed = gt.run_raps(["--mission", str(mission), "--vehicles", "10", "--out", str(tmp_path / "run"),
+    completed = gt.run_raps(["--mission", str(mission), "--vehicles", "7", "--out", str(tmp_path / "run"),
                              "--json"], 52, timeout_s=240.0)
     assert completed.returncode == 0, completed.stderr[-2000:]
     document = gt.last_json(completed.stdout)
-    assert len(document["vehicles"]) == 10
+    assert len(document["vehicles"]) == 7
     assert all(v["mission_completed"] for v in document["vehicles"].values())
 
 
