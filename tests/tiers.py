@@ -57,7 +57,7 @@ SLOW = frozenset({
 # Test node ids (file name::function) run beside the parallel workers in a pytest of their own at normal
 # priority, the workers at the lowest (scripts/test): wall-clock assertions measured to fail beside another
 # worker at the same priority (the bridge's state count in 4 s of wall time: 1 of 1 at load 20), on a
-# real-time rate (live mode at 10 x) or a deadline (15 s to stop 50 nodes).
+# real-time rate (live mode at 10 x) or a deadline (15 s to stop 35 nodes starting).
 # Every test of the SERIAL_MODULES (file names) is serial: live mode's graphs step in real time.
 SERIAL_MODULES = frozenset({"test_live.py", "test_live_service.py"})
 SERIAL = frozenset({
