@@ -29,6 +29,7 @@ import threading
 import time
 from typing import Callable
 
+from rclpy._rclpy_pybind11 import RCLError
 from rclpy.event_handler import SubscriptionEventCallbacks
 from rclpy.executors import (ConditionReachedException, Executor, ExternalShutdownException, MultiThreadedExecutor,
                              ShutdownException, TimeoutException)
@@ -86,6 +87,20 @@ class PoolExecutor(MultiThreadedExecutor):
             if future.done():
                 self._futures.remove(future)
                 future.result()                  # raise the callback's error here, as rclpy does
+
+
+def spin_until_shutdown(executor: Executor, period_s: float = 0.25) -> None:
+    """Spin ``executor`` until its context shuts down or SIGINT arrives (the caller then calls
+    :func:`shutdown_when_idle`). SIGTERM shuts the context down under a waiting executor (rclpy's
+    signal handler): the RCLError that raises then ends the loop like the shutdown it is."""
+    try:
+        while executor.context.ok():
+            executor.spin_once(timeout_sec=period_s)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except RCLError:
+        if executor.context.ok():
+            raise
 
 
 def shutdown_when_idle(executor: Executor, timeout_s: float = 5.0) -> None:

@@ -42,10 +42,8 @@ def parse(argv: Sequence[str]) -> list[list[str]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     import rclpy
-    from rclpy._rclpy_pybind11 import RCLError
-    from rclpy.executors import ExternalShutdownException
 
-    from raps_fleet.spinning import PoolExecutor, shutdown_when_idle
+    from raps_fleet.spinning import PoolExecutor, shutdown_when_idle, spin_until_shutdown
     from raps_fleet.task_server_node import ParameterError, TaskServerNode
     try:
         groups = parse(sys.argv[1:] if argv is None else argv)
@@ -67,14 +65,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         for node in nodes:
             executor.add_node(node)
         rclpy.logging.get_logger("task_server_host").info(f"{len(nodes)} task server(s) on one executor")
-        try:
-            while rclpy.ok():
-                executor.spin_once(timeout_sec=0.25)
-        except (KeyboardInterrupt, ExternalShutdownException):
-            pass
-        except RCLError:
-            if rclpy.ok():      # SIGTERM shuts the context down under a waiting executor
-                raise
+        spin_until_shutdown(executor)
         return 0
     finally:
         try:

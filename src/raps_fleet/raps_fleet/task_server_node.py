@@ -42,8 +42,6 @@ from nav_msgs.msg import Odometry
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy._rclpy_pybind11 import RCLError
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 from raps_msgs.action import Task as TaskAction
@@ -60,7 +58,7 @@ from raps_fleet.task_manager import TaskManager
 from raps_fleet.task_messages import command_to_msg, feedback_to_msg, result_to_msg, seconds, task_from_goal
 from raps_fleet.tasks import (OUTCOME_CANCELLED, OUTCOME_COMPLETED, OUTCOME_REFUSED, Observation, TaskParams,
                               TaskResult)
-from raps_fleet.spinning import PoolExecutor, no_default_events, shutdown_when_idle
+from raps_fleet.spinning import PoolExecutor, no_default_events, shutdown_when_idle, spin_until_shutdown
 from raps_fleet.track_map import TrackMap, TrackMapParams
 
 OBSERVATION_QOS = QoSProfile(reliability=ReliabilityPolicy.BEST_EFFORT, history=HistoryPolicy.KEEP_LAST, depth=10,
@@ -337,14 +335,7 @@ def spin_pool(node: Node) -> int:
     executor = PoolExecutor(num_threads=4)
     executor.add_node(node)
     try:
-        while rclpy.ok():
-            executor.spin_once(timeout_sec=0.25)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except RCLError:
-        # SIGTERM shuts the context down under a waiting executor (rclpy's signal handler)
-        if rclpy.ok():
-            raise
+        spin_until_shutdown(executor)
     finally:
         shutdown_when_idle(executor)
     return 0
