@@ -12,6 +12,7 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
+import threading
 from pathlib import Path
 from typing import Any
 
@@ -19,14 +20,6 @@ from raps_bringup import CommandError
 from raps_bringup.run.arguments import positive_int
 
 TERMINATED = 128 + signal.SIGTERM
-
-
-def _terminate(signum: int, frame: Any) -> None:
-    """SIGTERM: stop the study as Ctrl-C does (results.parquet and the manifest are written on the way
-    out); a second SIGTERM meanwhile is ignored, so that writing is not cut short."""
-    signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    from raps_study.runner import Terminated
-    raise Terminated()
 
 
 def _index_list(text: str) -> list[int]:
@@ -100,11 +93,21 @@ def main(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else Path("runs") / f"study_{study.name}"
     print(f"study {study.name}: {len(study.variants)} variants, vehicle {study.vehicle}, engine {args.engine}; "
           f"results in {out_dir}", flush=True)
-    previous = signal.signal(signal.SIGTERM, _terminate)
+    stop = threading.Event()
+
+    def terminate(signum: int, frame: Any) -> None:
+        # Stop as Ctrl-C does (results.parquet and the manifest are written on the way out); a second
+        # SIGTERM meanwhile is ignored, so that writing is not cut short. Only a request: an exception
+        # raised here can land in a finaliser (distributed's Future.__del__), which prints and drops it.
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
+        stop.set()
+
+    previous = signal.signal(signal.SIGTERM, terminate)
     try:
         outcome = runner.run_study(study, out_dir, scheduler=args.scheduler, workers=args.workers,
                                    resume=args.resume, limit=args.limit, indices=args.variants,
-                                   engine=args.engine, progress=not args.no_progress, argv=sys.argv)
+                                   engine=args.engine, progress=not args.no_progress, argv=sys.argv,
+                                   stop=stop)
     except runner.RunnerError as err:
         raise CommandError(str(err)) from None
     except runner.Terminated:

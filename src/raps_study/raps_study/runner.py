@@ -16,6 +16,7 @@ from __future__ import annotations
 import logging
 import os
 import sys
+import threading
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -37,8 +38,8 @@ class RunnerError(RuntimeError):
 
 
 class Terminated(BaseException):
-    """SIGTERM arrived (raised in the main thread by the CLI's handler): the run stops like Ctrl-C,
-    writing results.parquet and the manifest's final status first."""
+    """The run was asked to stop (``run_study(stop=...)`` set, as the CLI's SIGTERM handler does): it
+    stops like Ctrl-C, writing results.parquet and the manifest's final status first."""
 
 
 @dataclass
@@ -181,8 +182,11 @@ def columns(study: Study, rows: Sequence[dict[str, Any]]) -> list[str]:
 def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, workers: int | None = None,
               resume: bool = False, limit: int | None = None, indices: Sequence[int] | None = None,
               engine: str = "inprocess", progress: bool = True, argv: Sequence[str] = (),
-              no_worker_timeout_s: float = 60.0) -> Outcome:
+              no_worker_timeout_s: float = 60.0, stop: threading.Event | None = None) -> Outcome:
     """Run the selected variants (see the module docstring); results, journal and manifest in ``out_dir``.
+
+    ``stop``, once set (from a signal handler or another thread), ends the run within one poll with
+    :class:`Terminated`, the rows so far kept.
 
     Nothing is written before the cluster is up, so a cluster that cannot be reached leaves no files.
     """
@@ -220,7 +224,7 @@ def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, work
 
     def keep(row: dict[str, Any]) -> None:
         full = with_inputs(row, study, row["variant"])
-        # In memory first: SIGTERM raises between any two lines, and a row already journalled but not
+        # In memory first: Ctrl-C raises between any two lines, and a row already journalled but not
         # kept here would be missing from results.parquet (the journal's last line, if cut, is mended).
         rows[full["variant"]] = full
         journal.append(full)
@@ -229,7 +233,7 @@ def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, work
     try:
         if client is not None:
             _collect(client, to_run, keep, study.name, progress, external=cluster is None,
-                     no_worker_timeout_s=no_worker_timeout_s)
+                     no_worker_timeout_s=no_worker_timeout_s, stop=stop or threading.Event())
     except KeyboardInterrupt:
         status = "interrupted"
         raise
@@ -295,7 +299,7 @@ def _close(client: Any, cluster: Any, *, early: bool = False) -> None:
 
 
 def _collect(client: Any, to_run: Sequence[RunSpec], keep: Callable[[dict[str, Any]], None], name: str,
-             progress: bool, *, external: bool, no_worker_timeout_s: float) -> None:
+             progress: bool, *, external: bool, no_worker_timeout_s: float, stop: threading.Event) -> None:
     """Submit every variant, hand each row to ``keep`` as it arrives, with a progress bar and ETA."""
     from distributed import as_completed
     from tqdm import tqdm
@@ -311,6 +315,8 @@ def _collect(client: Any, to_run: Sequence[RunSpec], keep: Callable[[dict[str, A
     with tqdm(total=len(to_run), unit="variant", desc=name, file=sys.stderr, disable=not progress,
               dynamic_ncols=True, smoothing=0.05) as bar:
         while pending:
+            if stop.is_set():
+                raise Terminated()
             batch = done.next_batch(block=False) if done.has_ready() else []
             for future, result in batch:
                 _, spec = pending.pop(future.key)

@@ -134,3 +134,31 @@ def test_sigterm_writes_results_and_the_final_status(tmp_path, write_study, stud
     manifest = json.loads((out / "manifest.json").read_text())
     assert manifest["status"] == "terminated (SIGTERM)" and manifest["variants"]["ok"] == len(rows)
     assert all(r["status"] == "ok" for r in rows)
+
+
+@pytest.mark.cluster
+def test_a_termination_request_from_another_thread_stops_the_run_and_keeps_its_rows(tmp_path, write_study):
+    import threading
+    from raps_study import runner
+    from raps_study import checks as study_checks
+    study = study_checks.load(str(_study(tmp_path, write_study, distance_m=1200.0, n=8)))
+    out = tmp_path / "out"
+
+    stop = threading.Event()
+
+    def request_after_the_first_row():
+        deadline = time.monotonic() + 180.0
+        while time.monotonic() < deadline:
+            if (out / results.JOURNAL).exists() and (out / results.JOURNAL).read_text().strip():
+                stop.set()
+                return
+            time.sleep(0.05)
+
+    watcher = threading.Thread(target=request_after_the_first_row, daemon=True)
+    watcher.start()
+    with pytest.raises(runner.Terminated):
+        runner.run_study(study, out, workers=1, progress=False, stop=stop)
+    watcher.join()
+    rows = results.read_parquet(out / results.RESULTS)
+    assert 1 <= len(rows) < 8 and all(r["status"] == "ok" for r in rows)
+    assert json.loads((out / "manifest.json").read_text())["status"] == "terminated (SIGTERM)"
