@@ -39,6 +39,7 @@ def test_a_node_alone_steps_on_a_best_effort_clock_and_default_qos_inputs():
     from rosgraph_msgs.msg import Clock
 
     from raps_core import msg_objects
+    from raps_lockstep.qos import LINKS_QOS, LINKS_TOPIC
 
     env = ros_helpers.built_environment()
     command = [str(ros_helpers.installed_executable("raps_plant", "vehicle_dynamics_node")), "--ros-args",
@@ -55,6 +56,12 @@ def test_a_node_alone_steps_on_a_best_effort_clock_and_default_qos_inputs():
             node.create_subscription(Odometry, "odom", lambda m: odom.setdefault(
                 msg_objects.stamp_ns(m.header), m), 10)
             node.create_subscription(DiagnosticArray, "/diagnostics", status.append, 10)
+            # The node's start-gate report says when its subscription has matched our publisher (matching
+            # is per side: ours seeing its subscription does not mean it sees ours, and the one DriveState
+            # published below is volatile).
+            links: dict[str, int] = {}
+            node.create_subscription(DiagnosticArray, LINKS_TOPIC, lambda m: links.update(
+                {kv.key: int(kv.value) for st in m.status for kv in st.values}), LINKS_QOS)
             clock = node.create_publisher(Clock, "/clock", QoSProfile(
                 depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
             drive = node.create_publisher(DriveState, "drive/state", 10)
@@ -74,7 +81,7 @@ def test_a_node_alone_steps_on_a_best_effort_clock_and_default_qos_inputs():
             spin_until(lambda: any("waiting for /clock: no clock received yet" in line for line in log),
                        "waiting line")
             spin_until(lambda: clock.get_subscription_count() and drive.get_subscription_count()
-                       and node.count_publishers("odom"), "match")
+                       and node.count_publishers("odom") and links.get("subscription /drive/state"), "match")
             spin_until(lambda: (tick(0), 0 in odom)[1], "odometry at t_0")     # best effort: repeat
             # Clock at t_1, no DriveState yet: it waits for that input and says so.
             spin_until(lambda: (tick(DT_NS), any("step 1 (t = 0.1 s) waits for its input(s) on "
