@@ -114,6 +114,10 @@ def main(args: argparse.Namespace) -> int:
         print(f"raps study: terminated (SIGTERM); the rows so far are in {out_dir / 'results.parquet'}, "
               "resume with --resume", file=sys.stderr)
         return TERMINATED
+    except KeyboardInterrupt:
+        print(f"raps study: interrupted (Ctrl-C); the rows so far are in {out_dir / 'results.parquet'}, "
+              "resume with --resume", file=sys.stderr)
+        raise
     finally:
         signal.signal(signal.SIGTERM, previous)
     path = study_report.write(study, outcome.rows, out_dir, outcome.manifest)

@@ -115,7 +115,11 @@ def test_connecting_gives_up_within_its_timeout():
 
 
 @pytest.mark.cluster
-def test_sigterm_writes_results_and_the_final_status(tmp_path, write_study, study_command):
+@pytest.mark.parametrize("signum, code, said, status", [
+    (signal.SIGTERM, 128 + signal.SIGTERM, "terminated (SIGTERM)", "terminated (SIGTERM)"),
+    (signal.SIGINT, 130, "interrupted (Ctrl-C)", "interrupted")])
+def test_a_signal_writes_results_and_the_final_status(tmp_path, write_study, study_command, signum, code, said,
+                                                      status):
     path = _study(tmp_path, write_study, distance_m=1200.0, n=8)
     out = tmp_path / "out"
     with ros_helpers.started(study_command(str(path), "--out", str(out), "--workers", "1"),
@@ -125,14 +129,14 @@ def test_sigterm_writes_results_and_the_final_status(tmp_path, write_study, stud
             assert study.poll() is None, study.communicate()
             assert time.monotonic() < deadline, "no row within 180 s"
             time.sleep(0.1)
-        study.send_signal(signal.SIGTERM)
+        study.send_signal(signum)
         _, stderr = study.communicate(timeout=120.0)
-    assert study.returncode == 128 + signal.SIGTERM, stderr
-    assert "Traceback" not in stderr and "terminated (SIGTERM)" in stderr
+    assert study.returncode == code, stderr
+    assert "Traceback" not in stderr and f"{said}; the rows so far are in" in stderr and "--resume" in stderr
     rows = results.read_parquet(out / results.RESULTS)
     assert 1 <= len(rows) < 8
     manifest = json.loads((out / "manifest.json").read_text())
-    assert manifest["status"] == "terminated (SIGTERM)" and manifest["variants"]["ok"] == len(rows)
+    assert manifest["status"] == status and manifest["variants"]["ok"] == len(rows)
     assert all(r["status"] == "ok" for r in rows)
 
 
