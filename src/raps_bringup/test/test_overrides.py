@@ -12,6 +12,7 @@ from raps_bringup.cli import main as cli
 from raps_bringup.run import inprocess_engine
 from raps_bringup.run import overrides
 from raps_bringup.run import run_inputs
+from raps_core.share import vehicle_config
 
 
 def status(argv: list[str]) -> int:
@@ -72,8 +73,8 @@ def test_a_track_mission_brings_its_gradient_profile_into_the_configuration():
 
 
 @pytest.mark.parametrize("argv, words", [
-    (["--set", "battery.capacity_ah=-5"], "battery.capacity_ah = -5 is outside the allowed range"),
-    (["--set", "battery.capacity_ahh=5"], "unknown parameter"),
+    (["--set", "battery.capacity_ah=-5"], "the command line: battery.capacity_ah = -5 is outside the allowed range"),
+    (["--set", "battery.capacity_ahh=5"], "the command line: unknown parameter"),
     (["--set", "batery.capacity_ah=5"], "unknown section"),
     (["--set", "battery.capacity_ah=.inf"], "battery.capacity_ah"),
     (["--initial-soc", "1.5"], "initial_soc must be in"),
@@ -81,6 +82,31 @@ def test_a_track_mission_brings_its_gradient_profile_into_the_configuration():
 def test_a_bad_override_is_refused_naming_it_with_exit_status_2(argv, words, capsys):
     assert status(["run", "--engine", "inprocess", *argv]) == 2
     assert words in capsys.readouterr().err
+
+
+def test_a_bad_value_is_refused_naming_where_it_came_from(tmp_path):
+    mission = tmp_path / "bad.yaml"
+    mission.write_text("mission:\n  name: bad\n  overrides:\n    battery.initial_soc: 1.5\n"
+                       "  phases:\n    - {kind: traction, name: run, speed_mps: 2.5, distance_m: 30.0}\n")
+    with pytest.raises(ValueError, match=f"^mission {mission}: battery.initial_soc = 1.5 is outside"):
+        run_inputs.load(None, str(mission))
+    # The command line wins over the mission, and is named for its own bad value.
+    assert run_inputs.load(None, str(mission), cli={"battery": {"initial_soc": 0.5}}).config.params[
+        "battery"].initial_soc == 0.5
+    with pytest.raises(ValueError, match="^the command line: battery.capacity_ah = -5 is outside"):
+        run_inputs.load(None, str(mission), cli={"battery": {"initial_soc": 0.5, "capacity_ah": -5}})
+    bad_file = tmp_path / "vehicle.yaml"
+    bad_file.write_text(vehicle_config().read_text().replace("capacity_ah: ", "capacity_ah: -", 1))
+    with pytest.raises(ValueError, match=f"^{bad_file}: battery.capacity_ah = -"):
+        run_inputs.load(str(bad_file), None, cli={"battery": {"initial_soc": 0.5}})
+
+
+def test_a_service_vehicles_bad_value_names_where_it_came_from():
+    from raps_service.service_config import config_path, load_config
+    with pytest.raises(ValueError, match="^the command line: ees.initial_soc = 2 is outside"):
+        load_config("service_van", {"ees": {"initial_soc": 2}}, override_label="the command line")
+    with pytest.raises(ValueError, match=f"^{config_path('service_van')}: ees.initial_soc = 2 is outside"):
+        load_config("service_van", {"ees": {"initial_soc": 2}})     # no label: the file, as before
 
 
 def test_case_1_held_on_the_grade_mission_incomplete_exit_3(capsys):

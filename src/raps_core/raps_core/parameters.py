@@ -120,6 +120,21 @@ def _why_out_of_range(value: Any, meta: Mapping[str, Any]) -> str:
     return ""
 
 
+COMMAND_LINE = "the command line"
+
+
+def refused_value_origin(message: str, section: str, overrides: Mapping[str, Mapping[str, Any]] | None,
+                         source: str, origins: Mapping[tuple[str, str], str] | None = None,
+                         override_label: str | None = None) -> str:
+    """Where the first ``section.name`` a refusal names took its value from: ``source`` (the file)
+    unless ``overrides`` set it, then its ``origins`` entry, else ``override_label`` (e.g.
+    :data:`COMMAND_LINE`), else ``source``."""
+    named = re.search(rf"\b{re.escape(section)}\.(\w+)", message)
+    if named and named.group(1) in (overrides or {}).get(section, {}):
+        return (origins or {}).get((section, named.group(1))) or override_label or source
+    return source
+
+
 def check_step_s(value: Any, name: str = STEP_PARAMETER) -> float:
     """``sim.step_s`` (or ``--step-s``) checked against :data:`STEP_S_RANGE`; the step as a float."""
     lo, hi = STEP_S_RANGE

@@ -18,7 +18,7 @@ import numpy as np
 
 from raps_bringup import CommandError
 from raps_bringup.run import overrides
-from raps_core.parameters import read_text_file
+from raps_core.parameters import COMMAND_LINE, read_text_file
 from raps_core.share import vehicle_config
 
 EXIT_DAMAGED = 1
@@ -117,7 +117,7 @@ def _config(args: argparse.Namespace):
     """The vehicle configuration of the run (``--config``) with ``--set``; CommandError naming the culprit."""
     from raps_bringup.run.run_config import load_config
     try:
-        return load_config(args.config, overrides=overrides.of(args.set))
+        return load_config(args.config, overrides=overrides.of(args.set), override_label=COMMAND_LINE)
     except ValueError as err:
         raise CommandError(str(err)) from None
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from raps_bringup import CommandError
 from raps_bringup.run import overrides
+from raps_core.parameters import COMMAND_LINE
 from raps_bringup.graph import service_series
 
 EXIT_DAY_INCOMPLETE = 3
@@ -28,7 +29,8 @@ def main(args: argparse.Namespace) -> int:
     from raps_service.service_day import build_day
     try:
         cfg = load_config(args.config or args.vehicle,
-                          overrides.of(args.set, initial_soc=overrides.SERVICE_INITIAL_SOC))
+                          overrides.of(args.set, initial_soc=overrides.SERVICE_INITIAL_SOC),
+                          override_label=COMMAND_LINE)
     except ValueError as err:
         raise CommandError(str(err)) from None
     day = build_day(cfg.params["day"], cfg.step_s)

@@ -10,6 +10,7 @@ from pathlib import Path
 
 from raps_bringup import CommandError
 from raps_bringup.run import overrides
+from raps_core.parameters import COMMAND_LINE
 from raps_core.share import vehicle_config
 from raps_analysis import packs as pack_catalogue
 from raps_analysis import sizing
@@ -41,7 +42,7 @@ def size_config(config: str, changes: dict | None = None) -> tuple[dict, sizing.
     try:
         if changes:
             from raps_bringup.run.run_config import load_config
-            load_config(config, overrides=changes)
+            load_config(config, overrides=changes, override_label=COMMAND_LINE)
         return sizing.size_file(config, overrides=changes)
     except ValueError as err:
         raise CommandError(str(err)) from None
@@ -102,7 +103,8 @@ def size_service(args: argparse.Namespace) -> int:
     from raps_service.pack_study import study, table_lines
     try:
         cfg = load_config(args.config or args.vehicle,
-                          overrides.of(args.set, initial_soc=overrides.SERVICE_INITIAL_SOC))
+                          overrides.of(args.set, initial_soc=overrides.SERVICE_INITIAL_SOC),
+                          override_label=COMMAND_LINE)
         rows = study(cfg)
     except ValueError as err:
         raise CommandError(str(err)) from None

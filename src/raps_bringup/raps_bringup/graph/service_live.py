@@ -30,7 +30,7 @@ from raps_bringup.graph.graph_config import GraphConfig
 from raps_bringup.run import fleet_file, overrides, run_checks
 from raps_bringup.run.options import RunOptions
 from raps_core import graph
-from raps_core.parameters import load_parameter_file
+from raps_core.parameters import COMMAND_LINE, load_parameter_file
 from raps_core.yaml_reader import read_yaml
 
 LIVE_DRIVE = "live_drive"
@@ -135,7 +135,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
     if not args.fleet:
         run_checks.check_namespace(args.namespace)
         source = args.config or args.vehicle
-        cfg = load_config(source, cli)
+        cfg = load_config(source, cli, override_label=COMMAND_LINE)
         drive = _check_drive(cli_drive, "--set")
         vehicles = [ServiceVehicle(ns, cfg, drive, ()) for ns in args.namespaces]
     else:
@@ -152,7 +152,8 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
                 own_drive[f"{LIVE_DRIVE}.initial_position_m"] = chainage
             source = _entry_config(entry, path.parent) if "config" in entry else (args.config or args.vehicle)
             try:
-                cfg = load_config(source, overrides.merge(cli, own))
+                cfg = load_config(source, overrides.merge(cli, own), override_label=COMMAND_LINE,
+                                  origins={(s, n): "its entry" for s, values in own.items() for n in values})
                 tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None

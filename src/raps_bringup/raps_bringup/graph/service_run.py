@@ -28,6 +28,7 @@ from raps_bringup.dds import shutdown
 from raps_bringup.graph.graph_config import DEFAULT_WINDOW, GraphConfig, RunResult
 from raps_bringup.graph.graph_run import run_graph
 from raps_core import graph
+from raps_core.parameters import COMMAND_LINE
 from raps_bringup.run.options import RunOptions
 from raps_analysis.kpi import json_ready
 from raps_service import service_engine, node_parameters, service_kpi
@@ -90,7 +91,8 @@ def main(args: RunOptions) -> int:
                            "node (composed containers hold the APLA100-E's nodes)")
     source = args.config or args.vehicle or "service_van"
     try:
-        cfg = load_config(source, overrides.of(args.set, args.initial_soc, overrides.SERVICE_INITIAL_SOC))
+        cfg = load_config(source, overrides.of(args.set, args.initial_soc, overrides.SERVICE_INITIAL_SOC),
+                          override_label=COMMAND_LINE)
     except ValueError as err:
         raise CommandError(str(err)) from None
     if args.engine == "inprocess":

@@ -140,10 +140,11 @@ def load(path: str | Path, args: RunOptions) -> tuple[FleetVehicle, ...]:
         if isinstance(mission, str) and ("/" in mission or mission.endswith((".yaml", ".yml"))) \
                 and "mission" in entry and not Path(mission).is_absolute():
             mission = str(path.parent / mission)
+        own = _entry_overrides(entry, where)
         try:
             inputs = run_inputs.load(config, mission, gradient_permille=args.gradient_permille,
-                                     step_s=args.step_s,
-                                     cli=overrides.merge(cli, _entry_overrides(entry, where)))
+                                     step_s=args.step_s, cli=overrides.merge(cli, own),
+                                     cli_origins={(s, n): "its entry" for s, values in own.items() for n in values})
             tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
         except ValueError as err:
             raise ValueError(f"{where}: {err}") from None

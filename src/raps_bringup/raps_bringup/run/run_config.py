@@ -21,7 +21,7 @@ from raps_bms.battery_pack import BatteryParams
 from raps_bms.bms import BmsParams
 from raps_controller.loads import LoadParams
 from raps_controller.supervisor import SupervisorParams
-from raps_core.parameters import check_step_s, from_mapping, load_parameter_file
+from raps_core.parameters import check_step_s, from_mapping, load_parameter_file, refused_value_origin
 from raps_core.share import vehicle_config
 from raps_plant.braking_chopper import ChopperParams
 from raps_plant.diesel_generator import GensetParams
@@ -49,15 +49,20 @@ class Config:
     extra: Mapping[str, Any] = dataclasses.field(default_factory=dict)
 
 
-def load_config(path: str | Path | None = None, overrides: Mapping[str, Mapping[str, Any]] | None = None) -> Config:
+def load_config(path: str | Path | None = None, overrides: Mapping[str, Mapping[str, Any]] | None = None,
+                origins: Mapping[tuple[str, str], str] | None = None, override_label: str | None = None) -> Config:
     """Read and validate the vehicle configuration; ``overrides`` replaces single values,
-    ``{section: {name: value}}``. ValueError naming the file and the culprit."""
+    ``{section: {name: value}}``. ValueError naming the culprit and where its value came from: the
+    file, or for an overridden value its ``origins`` entry ((section, name) -> e.g. a mission file)
+    or ``override_label`` (e.g. "the command line")."""
     path = vehicle_config() if path is None else Path(path)
-    return config_from_mapping(load_parameter_file(path), str(path), overrides)
+    return config_from_mapping(load_parameter_file(path), str(path), overrides, origins, override_label)
 
 
 def config_from_mapping(raw: Mapping[str, Any], source: str = "<configuration>",
-                        overrides: Mapping[str, Mapping[str, Any]] | None = None) -> Config:
+                        overrides: Mapping[str, Mapping[str, Any]] | None = None,
+                        origins: Mapping[tuple[str, str], str] | None = None,
+                        override_label: str | None = None) -> Config:
     """:func:`load_config` for a parsed ``ros__parameters`` mapping."""
     known = set(SECTIONS) | set(OPTIONAL_SECTIONS) | set(RUN_SECTIONS)
     unknown = sorted(str(name) for name in raw if name not in known)
@@ -76,7 +81,8 @@ def config_from_mapping(raw: Mapping[str, Any], source: str = "<configuration>",
         try:
             return from_mapping(cls, mapping, prefix=section + ".")
         except ValueError as err:
-            raise ValueError(f"{source}: {err}") from None
+            where = refused_value_origin(str(err), section, overrides, source, origins, override_label)
+            raise ValueError(f"{where}: {err}") from None
 
     params = {section: built(section, cls, _section(raw, section, source)) for section, cls in SECTIONS.items()}
     extra = {section: built(section, cls, _section(raw, section, source) if section in raw else {})

@@ -18,7 +18,7 @@ from raps_bringup.run import overrides
 from raps_bringup.run.run_config import Config, load_config
 from raps_controller import mission_file
 from raps_controller.mission import Mission, check_step
-from raps_core.parameters import check_step_s
+from raps_core.parameters import COMMAND_LINE, check_step_s
 from raps_core.share import vehicle_config
 from raps_bringup.run.options import RunOptions
 
@@ -33,11 +33,18 @@ class RunInputs:
 
 
 def load(config: str | Path | None, mission: str | None, *, gradient_permille: float | None = None,
-         step_s: float | None = None, cli: Mapping[str, Mapping[str, Any]] | None = None) -> RunInputs:
-    """Resolve and validate a run's inputs; ValueError naming the culprit."""
+         step_s: float | None = None, cli: Mapping[str, Mapping[str, Any]] | None = None,
+         cli_origins: Mapping[tuple[str, str], str] | None = None) -> RunInputs:
+    """Resolve and validate a run's inputs; ValueError naming the culprit and where its value came from
+    (the file, the mission, ``cli_origins``' entry for a value of ``cli``, else the command line)."""
     config_path = Path(vehicle_config() if config is None else config)
     resolved = mission_file.resolve(mission, gradient_permille=gradient_permille)
-    cfg = load_config(config_path, overrides=overrides.merge(resolved.config_overrides(), cli))
+    from_mission = resolved.config_overrides()
+    origins = {(section, name): f"mission {resolved.path}" for section, values in from_mission.items()
+               for name in values if name not in (cli or {}).get(section, {})}
+    origins.update(cli_origins or {})
+    cfg = load_config(config_path, overrides=overrides.merge(from_mission, cli), origins=origins,
+                      override_label=COMMAND_LINE)
     dt = cfg.step_s if step_s is None else check_step_s(step_s, "--step-s")
     check_step(resolved.mission, dt)
     return RunInputs(cfg, config_path.resolve(), resolved, resolved.mission, dt)
