@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import signal
 import sys
-import threading
 from pathlib import Path
 from typing import Any
 
@@ -20,6 +19,7 @@ from raps_bringup import CommandError
 from raps_bringup.run.arguments import positive_int
 
 TERMINATED = 128 + signal.SIGTERM
+INTERRUPTED = 128 + signal.SIGINT
 
 
 def _index_list(text: str) -> list[int]:
@@ -93,16 +93,20 @@ def main(args: argparse.Namespace) -> int:
     out_dir = Path(args.out) if args.out else Path("runs") / f"study_{study.name}"
     print(f"study {study.name}: {len(study.variants)} variants, vehicle {study.vehicle}, engine {args.engine}; "
           f"results in {out_dir}", flush=True)
-    stop = threading.Event()
+    stop = runner.StopRequest()
 
-    def terminate(signum: int, frame: Any) -> None:
-        # Stop as Ctrl-C does (results.parquet and the manifest are written on the way out); a second
-        # SIGTERM meanwhile is ignored, so that writing is not cut short. Only a request: an exception
-        # raised here can land in a finaliser (distributed's Future.__del__), which prints and drops it.
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        stop.set()
+    def on_signal(signum: int, frame: Any) -> None:
+        # Only a request (runner.StopRequest says why); results.parquet and the manifest are written on
+        # the way out. Meanwhile a second SIGTERM is ignored, so that writing is not cut short, and a
+        # second Ctrl-C raises KeyboardInterrupt at once, as a user pressing it twice expects.
+        if signum == signal.SIGINT:
+            signal.signal(signal.SIGINT, signal.default_int_handler)
+            stop.request(runner.STOP_CTRL_C)
+        else:
+            signal.signal(signal.SIGTERM, signal.SIG_IGN)
+            stop.request(runner.STOP_SIGTERM)
 
-    previous = signal.signal(signal.SIGTERM, terminate)
+    previous = {signum: signal.signal(signum, on_signal) for signum in (signal.SIGTERM, signal.SIGINT)}
     try:
         outcome = runner.run_study(study, out_dir, scheduler=args.scheduler, workers=args.workers,
                                    resume=args.resume, limit=args.limit, indices=args.variants,
@@ -110,16 +114,14 @@ def main(args: argparse.Namespace) -> int:
                                    stop=stop)
     except runner.RunnerError as err:
         raise CommandError(str(err)) from None
-    except runner.Terminated:
-        print(f"raps study: terminated (SIGTERM); the rows so far are in {out_dir / 'results.parquet'}, "
-              "resume with --resume", file=sys.stderr)
-        return TERMINATED
-    except KeyboardInterrupt:
-        print(f"raps study: interrupted (Ctrl-C); the rows so far are in {out_dir / 'results.parquet'}, "
-              "resume with --resume", file=sys.stderr)
-        raise
+    except (runner.Terminated, KeyboardInterrupt) as stopped:
+        by_sigterm = isinstance(stopped, runner.Terminated) and stopped.reason == runner.STOP_SIGTERM
+        print(f"raps study: {'terminated (SIGTERM)' if by_sigterm else 'interrupted (Ctrl-C)'}; the rows so far "
+              f"are in {out_dir / 'results.parquet'}, resume with --resume", file=sys.stderr)
+        return TERMINATED if by_sigterm else INTERRUPTED
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
     path = study_report.write(study, outcome.rows, out_dir, outcome.manifest)
     print(study_report.summary_text(study, outcome.rows, outcome.resumed))
     print(f"results {out_dir / 'results.parquet'}; report {path}; {outcome.wall_time_s:.1f} s wall "

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
 import sys
 import threading
 import time
@@ -37,9 +38,37 @@ class RunnerError(RuntimeError):
     """The study cannot start: an output folder in the way or damaged, no cluster to connect to."""
 
 
+STOP_SIGTERM = "terminated (SIGTERM)"
+STOP_CTRL_C = "interrupted"
+
+
 class Terminated(BaseException):
-    """The run was asked to stop (``run_study(stop=...)`` set, as the CLI's SIGTERM handler does): it
-    stops like Ctrl-C, writing results.parquet and the manifest's final status first."""
+    """The run was asked to stop (:class:`StopRequest`, as the CLI's signal handlers ask): it stops
+    like Ctrl-C, writing results.parquet and the manifest's final status (``reason``) first."""
+
+    def __init__(self, reason: str = STOP_SIGTERM) -> None:
+        super().__init__(reason)
+        self.reason = reason
+
+
+class StopRequest:
+    """A request to stop a run, made from a signal handler or another thread and acted on by the
+    collecting loop in the main thread within one poll (a handler that raised instead could raise
+    inside a finaliser, such as distributed's ``Future.__del__``, which prints the exception and
+    drops it). The first reason asked for is kept."""
+
+    def __init__(self) -> None:
+        self._reason: str | None = None
+        self._lock = threading.Lock()
+
+    def request(self, reason: str = STOP_SIGTERM) -> None:
+        with self._lock:
+            if self._reason is None:
+                self._reason = reason
+
+    @property
+    def reason(self) -> str | None:
+        return self._reason
 
 
 @dataclass
@@ -125,8 +154,16 @@ def open_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, s
             raise RunnerError(lacking)
         return client, None, f"scheduler {scheduler} ({len(client.nthreads())} workers at start)"
     n = default_workers() if workers is None else workers
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                           silence_logs=logging.ERROR)
+    # The worker processes start with SIGINT ignored: Ctrl-C at a terminal reaches the whole process
+    # group, and each worker would print its KeyboardInterrupt traceback; this process stops them.
+    main_thread = threading.current_thread() is threading.main_thread()
+    previous = signal.signal(signal.SIGINT, signal.SIG_IGN) if main_thread else None
+    try:
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                               silence_logs=logging.ERROR)
+    finally:
+        if main_thread:
+            signal.signal(signal.SIGINT, previous)
     return Client(cluster), cluster, f"LocalCluster ({n} worker processes, 1 thread each)"
 
 
@@ -182,10 +219,10 @@ def columns(study: Study, rows: Sequence[dict[str, Any]]) -> list[str]:
 def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, workers: int | None = None,
               resume: bool = False, limit: int | None = None, indices: Sequence[int] | None = None,
               engine: str = "inprocess", progress: bool = True, argv: Sequence[str] = (),
-              no_worker_timeout_s: float = 60.0, stop: threading.Event | None = None) -> Outcome:
+              no_worker_timeout_s: float = 60.0, stop: StopRequest | None = None) -> Outcome:
     """Run the selected variants (see the module docstring); results, journal and manifest in ``out_dir``.
 
-    ``stop``, once set (from a signal handler or another thread), ends the run within one poll with
+    ``stop``, once asked (from a signal handler or another thread), ends the run within one poll with
     :class:`Terminated`, the rows so far kept.
 
     Nothing is written before the cluster is up, so a cluster that cannot be reached leaves no files.
@@ -233,12 +270,12 @@ def run_study(study: Study, out_dir: Path, *, scheduler: str | None = None, work
     try:
         if client is not None:
             _collect(client, to_run, keep, study.name, progress, external=cluster is None,
-                     no_worker_timeout_s=no_worker_timeout_s, stop=stop or threading.Event())
+                     no_worker_timeout_s=no_worker_timeout_s, stop=stop or StopRequest())
     except KeyboardInterrupt:
-        status = "interrupted"
+        status = STOP_CTRL_C
         raise
-    except Terminated:
-        status = "terminated (SIGTERM)"
+    except Terminated as stopped:
+        status = stopped.reason
         raise
     except BaseException as err:
         status = f"failed: {type(err).__name__}: {err}"
@@ -299,7 +336,7 @@ def _close(client: Any, cluster: Any, *, early: bool = False) -> None:
 
 
 def _collect(client: Any, to_run: Sequence[RunSpec], keep: Callable[[dict[str, Any]], None], name: str,
-             progress: bool, *, external: bool, no_worker_timeout_s: float, stop: threading.Event) -> None:
+             progress: bool, *, external: bool, no_worker_timeout_s: float, stop: StopRequest) -> None:
     """Submit every variant, hand each row to ``keep`` as it arrives, with a progress bar and ETA."""
     from distributed import as_completed
     from tqdm import tqdm
@@ -315,8 +352,8 @@ def _collect(client: Any, to_run: Sequence[RunSpec], keep: Callable[[dict[str, A
     with tqdm(total=len(to_run), unit="variant", desc=name, file=sys.stderr, disable=not progress,
               dynamic_ncols=True, smoothing=0.05) as bar:
         while pending:
-            if stop.is_set():
-                raise Terminated()
+            if stop.reason is not None:
+                raise Terminated(stop.reason)
             batch = done.next_batch(block=False) if done.has_ready() else []
             for future, result in batch:
                 _, spec = pending.pop(future.key)

@@ -129,7 +129,9 @@ def test_a_signal_writes_results_and_the_final_status(tmp_path, write_study, stu
             assert study.poll() is None, study.communicate()
             assert time.monotonic() < deadline, "no row within 180 s"
             time.sleep(0.1)
-        study.send_signal(signum)
+        # To the process group, as a terminal's Ctrl-C and most process managers do: the Dask worker
+        # processes get it too.
+        os.killpg(study.pid, signum)
         _, stderr = study.communicate(timeout=120.0)
     assert study.returncode == code, stderr
     assert "Traceback" not in stderr and f"{said}; the rows so far are in" in stderr and "--resume" in stderr
@@ -148,21 +150,22 @@ def test_a_termination_request_from_another_thread_stops_the_run_and_keeps_its_r
     study = study_checks.load(str(_study(tmp_path, write_study, distance_m=1200.0, n=8)))
     out = tmp_path / "out"
 
-    stop = threading.Event()
+    stop = runner.StopRequest()
 
     def request_after_the_first_row():
         deadline = time.monotonic() + 180.0
         while time.monotonic() < deadline:
             if (out / results.JOURNAL).exists() and (out / results.JOURNAL).read_text().strip():
-                stop.set()
+                stop.request(runner.STOP_CTRL_C)
+                stop.request(runner.STOP_SIGTERM)      # the first reason is kept
                 return
             time.sleep(0.05)
 
     watcher = threading.Thread(target=request_after_the_first_row, daemon=True)
     watcher.start()
-    with pytest.raises(runner.Terminated):
+    with pytest.raises(runner.Terminated, match="interrupted"):
         runner.run_study(study, out, workers=1, progress=False, stop=stop)
     watcher.join()
     rows = results.read_parquet(out / results.RESULTS)
     assert 1 <= len(rows) < 8 and all(r["status"] == "ok" for r in rows)
-    assert json.loads((out / "manifest.json").read_text())["status"] == "terminated (SIGTERM)"
+    assert json.loads((out / "manifest.json").read_text())["status"] == "interrupted"
