@@ -24,6 +24,7 @@ from typing import Any
 
 import yaml
 
+from raps_core.child_process import die_with_parent
 from raps_study.vehicles import RunSpec, adapter, raw_config, with_overrides
 
 TIMEOUT_S = 1800.0
@@ -66,8 +67,10 @@ def run(spec: RunSpec) -> dict[str, Any]:
                                 *a.graph_args(spec, config, mission)]
     command += ["--domain-id", "auto"]
     env = dict(os.environ, ROS_AUTOMATIC_DISCOVERY_RANGE="LOCALHOST", PYTHONUNBUFFERED="1")
+    # SIGINT when this worker thread dies (the study stopped, the worker killed or lost): `raps run`
+    # then stops its nodes and closes its bag instead of running on unwatched.
     process = subprocess.Popen(command, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                               start_new_session=True)
+                               start_new_session=True, preexec_fn=die_with_parent(signal.SIGINT))
     try:
         stdout, stderr = process.communicate(timeout=TIMEOUT_S)
     except BaseException:

@@ -12,7 +12,6 @@ took effect sees a new parent and exits at once.
 """
 from __future__ import annotations
 
-import ctypes
 import json
 import math
 import os
@@ -21,8 +20,9 @@ import subprocess
 import sys
 import time
 from pathlib import Path
-from typing import Any, Callable, Mapping, Sequence
+from typing import Any, Mapping, Sequence
 
+from raps_core.child_process import die_with_parent
 from raps_core.graph import NodeSpec
 
 STOP_GRACE_S = 2.0
@@ -78,33 +78,6 @@ def container_arguments(nodes: Sequence[tuple[str, list[str]]]) -> list[str]:
     return args
 
 
-PR_SET_PDEATHSIG = 1   # linux/prctl.h
-
-
-def die_with_parent() -> Callable[[], None] | None:
-    """A ``preexec_fn`` that makes the child receive SIGKILL when this thread dies, or None where
-    ``prctl`` is not available (not Linux).
-
-    The libc function is looked up here, in the parent: the child, between fork and exec, only calls
-    it (no import, no library loading) and compares its parent with the one it was forked from.
-    """
-    try:
-        prctl = ctypes.CDLL(None, use_errno=True).prctl
-    except (OSError, AttributeError):
-        return None
-    prctl.argtypes = [ctypes.c_int, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong, ctypes.c_ulong]
-    prctl.restype = ctypes.c_int
-    parent = os.getpid()
-    kill = int(signal.SIGKILL)
-
-    def preexec() -> None:
-        prctl(PR_SET_PDEATHSIG, kill, 0, 0, 0)
-        if os.getppid() != parent:   # the parent died before the prctl: nobody would stop us
-            os._exit(1)
-
-    return preexec
-
-
 class NodeProcess:
     """One node process with its log file; stopped by escalating signals to its process group."""
 
@@ -131,7 +104,7 @@ class NodeProcess:
             # the nodes in order (and closes the bag) instead of racing them.
             self.popen = subprocess.Popen(self.command, stdin=subprocess.DEVNULL, stdout=log,
                                           stderr=subprocess.STDOUT, start_new_session=True,
-                                          env=self.env, preexec_fn=die_with_parent())
+                                          env=self.env, preexec_fn=die_with_parent(signal.SIGKILL))
 
     def poll(self) -> int | None:
         return None if self.popen is None else self.popen.poll()
