@@ -165,3 +165,27 @@ def wait_until(condition: Callable[[], T], timeout_s: float, what: str | Callabl
             poll()
         else:
             time.sleep(poll_s)
+
+
+def processes_of(marker: str) -> list[int]:
+    """Live processes whose command line holds ``marker`` (a run's unique output folder)."""
+    found = []
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            cmdline = (entry / "cmdline").read_bytes().decode(errors="replace")
+            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
+        except (OSError, IndexError):
+            continue
+        if marker in cmdline and state != "Z":
+            found.append(int(entry.name))
+    return found
+
+
+def wait_gone(marker: str, timeout_s: float) -> list[int]:
+    """The processes of ``marker`` still there after ``timeout_s`` (none: all gone)."""
+    deadline = time.monotonic() + timeout_s
+    while (left := processes_of(marker)) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    return left

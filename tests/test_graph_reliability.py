@@ -58,29 +58,6 @@ def _own_domain_env(domain: int) -> dict[str, str]:
     return env
 
 
-def _processes_of(marker: str) -> list[int]:
-    """Live processes whose command line holds ``marker`` (a run's unique output folder)."""
-    found = []
-    for entry in Path("/proc").iterdir():
-        if not entry.name.isdigit():
-            continue
-        try:
-            cmdline = (entry / "cmdline").read_bytes().decode(errors="replace")
-            state = (entry / "stat").read_text().rsplit(")", 1)[1].split()[0]
-        except (OSError, IndexError):
-            continue
-        if marker in cmdline and state != "Z":
-            found.append(int(entry.name))
-    return found
-
-
-def _wait_gone(marker: str, timeout_s: float) -> list[int]:
-    deadline = time.monotonic() + timeout_s
-    while (left := _processes_of(marker)) and time.monotonic() < deadline:
-        time.sleep(0.1)
-    return left
-
-
 CLOCK_PUBLISHER = """
 import rclpy
 from rclpy.node import Node
@@ -154,10 +131,10 @@ def test_no_node_outlives_a_killed_orchestrator(tmp_path, delay_s):
     process = gt.popen(gt.raps_run_command("--mission", gt.LONG_MISSION, "--out", str(out)), gt.environment(50))
     try:
         time.sleep(delay_s)
-        started = len(_processes_of(str(out)))
+        started = len(ros_helpers.processes_of(str(out)))
         process.kill()
         process.wait(timeout=10)
-        left = _wait_gone(str(out), 10.0)
+        left = ros_helpers.wait_gone(str(out), 10.0)
     finally:
         ros_helpers.stop(process)
     assert not left, f"{len(left)} of {started} node processes survived the orchestrator by 10 s"
@@ -171,7 +148,7 @@ def test_sigterm_during_a_large_start_up_ends_within_15_s(tmp_path):
                                            "--vehicles", "7"), gt.environment(51))
     try:
         deadline = time.monotonic() + 60.0
-        while len(_processes_of(str(out))) < 28 and time.monotonic() < deadline:
+        while len(ros_helpers.processes_of(str(out))) < 28 and time.monotonic() < deadline:
             time.sleep(0.2)
         signalled = time.monotonic()
         process.send_signal(signal.SIGTERM)
@@ -182,7 +159,7 @@ def test_sigterm_during_a_large_start_up_ends_within_15_s(tmp_path):
     assert process.returncode == 128 + signal.SIGTERM, stderr
     assert elapsed < 15.0, elapsed
     assert "SIGTERM received" in stderr
-    assert not _wait_gone(str(out), 5.0)
+    assert not ros_helpers.wait_gone(str(out), 5.0)
     assert not (out / "bag").exists() or (out / "bag" / "metadata.yaml").exists()
 
 

@@ -123,16 +123,16 @@ def _why_out_of_range(value: Any, meta: Mapping[str, Any]) -> str:
 COMMAND_LINE = "the command line"
 
 
-def refused_value_origin(message: str, section: str, overrides: Mapping[str, Mapping[str, Any]] | None,
-                         source: str, origins: Mapping[tuple[str, str], str] | None = None,
-                         override_label: str | None = None) -> str:
-    """Where the first ``section.name`` a refusal names took its value from: ``source`` (the file)
-    unless ``overrides`` set it, then its ``origins`` entry, else ``override_label`` (e.g.
-    :data:`COMMAND_LINE`), else ``source``."""
-    named = re.search(rf"\b{re.escape(section)}\.(\w+)", message)
+def refusal(err: ValueError, section: str, overrides: Mapping[str, Mapping[str, Any]] | None, source: str,
+            origins: Mapping[tuple[str, str], str] | None = None, override_label: str | None = None) -> ValueError:
+    """``err`` (a refusal of ``section``) prefixed with where the first ``section.name`` it names took
+    its value from: ``source`` (the file) unless ``overrides`` set it, then its ``origins`` entry,
+    else ``override_label`` (e.g. :data:`COMMAND_LINE`), else ``source``."""
+    where = source
+    named = re.search(rf"\b{re.escape(section)}\.(\w+)", str(err))
     if named and named.group(1) in (overrides or {}).get(section, {}):
-        return (origins or {}).get((section, named.group(1))) or override_label or source
-    return source
+        where = (origins or {}).get((section, named.group(1))) or override_label or source
+    return ValueError(f"{where}: {err}")
 
 
 def check_step_s(value: Any, name: str = STEP_PARAMETER) -> float:

@@ -10,7 +10,7 @@ import dataclasses
 from pathlib import Path
 from typing import Any, Mapping
 
-from raps_core.parameters import BACKWARD_STEP_S_RANGE, from_mapping, load_parameter_file, refused_value_origin
+from raps_core.parameters import BACKWARD_STEP_S_RANGE, from_mapping, load_parameter_file, refusal
 from raps_core.share import vehicle_config
 from raps_service.connection import Connection, ConnectionParams
 from raps_service.driveline import FinalDrive, FinalDriveParams, Transmission, TransmissionParams
@@ -58,7 +58,7 @@ def load_config(source: str | Path = "service_van",
                 override_label: str | None = None) -> ServiceConfig:
     """Read a configuration by vehicle name or file path; ``overrides`` is ``{section: {name: value}}``.
     ValueError naming the culprit and where its value came from: the file, or for an overridden value
-    its ``origins`` entry or ``override_label`` (as :func:`raps_core.parameters.refused_value_origin`)."""
+    its ``origins`` entry or ``override_label`` (as :func:`raps_core.parameters.refusal`)."""
     text = str(source)
     # A bare name is a vehicle; anything with a folder or a suffix is a file.
     path = config_path(text) if ("/" not in text and not text.endswith((".yaml", ".yml"))) else Path(source)
@@ -78,13 +78,11 @@ def load_config(source: str | Path = "service_van",
             params[section] = from_mapping(cls, {**raw[section], **overrides.get(section, {})},
                                            prefix=section + ".")
         except ValueError as err:
-            where = refused_value_origin(str(err), section, overrides, str(path), origins, override_label)
-            raise ValueError(f"{where}: {err}") from None
+            raise refusal(err, section, overrides, str(path), origins, override_label) from None
     try:
         params["bms"] = bms_template({**raw.get("bms", {}), **overrides.get("bms", {})})
     except ValueError as err:
-        where = refused_value_origin(str(err), "bms", overrides, str(path), origins, override_label)
-        raise ValueError(f"{where}: {err}") from None
+        raise refusal(err, "bms", overrides, str(path), origins, override_label) from None
     sim = {**raw.get("sim", {}), **overrides.get("sim", {})}
     if "step_s" not in sim:
         raise ValueError(f"{path}: sim.step_s is missing")

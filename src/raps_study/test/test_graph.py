@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import os
 import signal
-import time
-from pathlib import Path
 
 import pytest
 
@@ -33,18 +31,6 @@ def test_graph_variant_gives_the_inprocess_kpis(tmp_path, write_study, study_com
         assert row[key] == pytest.approx(inprocess[key], rel=1e-9, abs=1e-12), key
 
 
-def _processes_naming(text: str) -> list[str]:
-    found = []
-    for proc in Path("/proc").iterdir():
-        try:
-            cmdline = (proc / "cmdline").read_bytes().replace(b"\0", b" ").decode(errors="replace")
-        except OSError:
-            continue
-        if text in cmdline:
-            found.append(f"{proc.name}: {cmdline[:120]}")
-    return found
-
-
 def test_a_stopped_graph_study_leaves_no_run_behind(tmp_path, write_study, study_command):
     # A terminal's Ctrl-C: the study stops its workers, and the `raps run` of the variant in flight (in a
     # session of its own, out of the terminal's reach) stops with its worker, its nodes with it.
@@ -57,12 +43,9 @@ def test_a_stopped_graph_study_leaves_no_run_behind(tmp_path, write_study, study
     with ros_helpers.started(study_command(str(path), "--out", str(out), "--engine", "graph", "--workers", "1"),
                              env=ros_helpers.built_environment()) as study:
         ros_helpers.wait_until(lambda: len(list((out / "graph").glob("v*/run/bag/*.mcap"))) >= 1 and
-                               bool(_processes_naming(str(out / "graph"))), 180.0, "a graph run recording",
+                               bool(ros_helpers.processes_of(str(out / "graph"))), 180.0, "a graph run recording",
                                process=study)
         os.killpg(study.pid, signal.SIGINT)
         _, stderr = study.communicate(timeout=120.0)
     assert study.returncode == 130, stderr
-    deadline = time.monotonic() + 30.0
-    while _processes_naming(str(out)) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    assert not _processes_naming(str(out))
+    assert not ros_helpers.wait_gone(str(out), 30.0)

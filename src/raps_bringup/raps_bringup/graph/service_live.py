@@ -153,7 +153,7 @@ def vehicles_of(args: RunOptions) -> tuple[ServiceVehicle, ...]:
             source = _entry_config(entry, path.parent) if "config" in entry else (args.config or args.vehicle)
             try:
                 cfg = load_config(source, overrides.merge(cli, own), override_label=COMMAND_LINE,
-                                  origins={(s, n): "its entry" for s, values in own.items() for n in values})
+                                  origins=overrides.labelled(own, "its entry"))
                 tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
             except ValueError as err:
                 raise ValueError(f"{where}: {err}") from None

@@ -144,7 +144,7 @@ def load(path: str | Path, args: RunOptions) -> tuple[FleetVehicle, ...]:
         try:
             inputs = run_inputs.load(config, mission, gradient_permille=args.gradient_permille,
                                      step_s=args.step_s, cli=overrides.merge(cli, own),
-                                     cli_origins={(s, n): "its entry" for s, values in own.items() for n in values})
+                                     cli_origins=overrides.labelled(own, "its entry"))
             tasks = tuple(tasks_from_list(entry.get("tasks"), "tasks"))
         except ValueError as err:
             raise ValueError(f"{where}: {err}") from None

@@ -48,6 +48,12 @@ def merge(*layers: Mapping[str, Mapping[str, Any]] | None) -> Overrides:
     return out
 
 
+def labelled(layer: Mapping[str, Mapping[str, Any]] | None, label: str) -> dict[tuple[str, str], str]:
+    """Every (section, field) of ``layer`` -> ``label``: where a refused value came from
+    (``load_config(origins=...)``)."""
+    return {(section, field): label for section, values in (layer or {}).items() for field in values}
+
+
 def from_assignments(assignments: Iterable[str]) -> Overrides:
     """The ``--set`` values in their order (a later one wins)."""
     out: Overrides = {}

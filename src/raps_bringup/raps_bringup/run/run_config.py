@@ -21,7 +21,7 @@ from raps_bms.battery_pack import BatteryParams
 from raps_bms.bms import BmsParams
 from raps_controller.loads import LoadParams
 from raps_controller.supervisor import SupervisorParams
-from raps_core.parameters import check_step_s, from_mapping, load_parameter_file, refused_value_origin
+from raps_core.parameters import check_step_s, from_mapping, load_parameter_file, refusal
 from raps_core.share import vehicle_config
 from raps_plant.braking_chopper import ChopperParams
 from raps_plant.diesel_generator import GensetParams
@@ -81,8 +81,7 @@ def config_from_mapping(raw: Mapping[str, Any], source: str = "<configuration>",
         try:
             return from_mapping(cls, mapping, prefix=section + ".")
         except ValueError as err:
-            where = refused_value_origin(str(err), section, overrides, source, origins, override_label)
-            raise ValueError(f"{where}: {err}") from None
+            raise refusal(err, section, overrides, source, origins, override_label) from None
 
     params = {section: built(section, cls, _section(raw, section, source)) for section, cls in SECTIONS.items()}
     extra = {section: built(section, cls, _section(raw, section, source) if section in raw else {})

@@ -40,11 +40,9 @@ def load(config: str | Path | None, mission: str | None, *, gradient_permille: f
     config_path = Path(vehicle_config() if config is None else config)
     resolved = mission_file.resolve(mission, gradient_permille=gradient_permille)
     from_mission = resolved.config_overrides()
-    origins = {(section, name): f"mission {resolved.path}" for section, values in from_mission.items()
-               for name in values if name not in (cli or {}).get(section, {})}
-    origins.update(cli_origins or {})
-    cfg = load_config(config_path, overrides=overrides.merge(from_mission, cli), origins=origins,
-                      override_label=COMMAND_LINE)
+    origins = {**overrides.labelled(from_mission, f"mission {resolved.path}"),
+               **overrides.labelled(cli, COMMAND_LINE), **(cli_origins or {})}
+    cfg = load_config(config_path, overrides=overrides.merge(from_mission, cli), origins=origins)
     dt = cfg.step_s if step_s is None else check_step_s(step_s, "--step-s")
     check_step(resolved.mission, dt)
     return RunInputs(cfg, config_path.resolve(), resolved, resolved.mission, dt)
